@@ -76,6 +76,12 @@ pub struct RecordFile {
     /// Record at all (default true).
     #[serde(default = "yes")]
     pub enabled: bool,
+    /// Encoding of the per-cycle messages (default `Json`).
+    #[serde(default)]
+    pub encoding: RecordEncoding,
+    /// Compression of the MCAP chunks (default `Zstd`).
+    #[serde(default)]
+    pub compression: RecordCompression,
 }
 
 impl Default for RecordFile {
@@ -84,8 +90,32 @@ impl Default for RecordFile {
             path: None,
             chunk_ms: default_chunk_ms(),
             enabled: true,
+            encoding: RecordEncoding::default(),
+            compression: RecordCompression::default(),
         }
     }
+}
+
+/// `record.encoding`: how the per-cycle messages are written (`docs/recording.md`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum RecordEncoding {
+    /// JSON with JSON schemas: readable payloads (default).
+    #[default]
+    Json,
+    /// Protocol buffers: the same content, smaller and about three times cheaper to write.
+    Protobuf,
+}
+
+/// `record.compression`: how MCAP chunks are compressed (`docs/recording.md`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum RecordCompression {
+    /// zstd: the smallest files (default).
+    #[default]
+    Zstd,
+    /// LZ4: larger files, cheaper to write.
+    Lz4,
+    /// Uncompressed chunks: the largest files, no compression cost.
+    None,
 }
 
 fn default_chunk_ms() -> f64 {

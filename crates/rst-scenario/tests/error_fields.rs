@@ -114,3 +114,32 @@ fn top_level_mistakes_name_the_top_level_field() {
     );
     assert!(e.contains("`seed`"), "{e}");
 }
+
+#[test]
+fn record_encoding_and_compression_parse_and_default_to_json_and_zstd() {
+    use rst_scenario::{RecordCompression, RecordEncoding};
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/errors.ron");
+    let plain = Scenario::from_str(&path, &scenario("", &arm(""))).unwrap();
+    assert_eq!(plain.file.record.encoding, RecordEncoding::Json);
+    assert_eq!(plain.file.record.compression, RecordCompression::Zstd);
+    let text = scenario(
+        "\n    record: (encoding: Protobuf, compression: Lz4),",
+        &arm(""),
+    );
+    let s = Scenario::from_str(&path, &text).unwrap();
+    assert_eq!(s.file.record.encoding, RecordEncoding::Protobuf);
+    assert_eq!(s.file.record.compression, RecordCompression::Lz4);
+    let text = scenario("\n    record: (compression: None),", &arm(""));
+    let s = Scenario::from_str(&path, &text).unwrap();
+    assert_eq!(s.file.record.compression, RecordCompression::None);
+}
+
+#[test]
+fn an_unknown_record_encoding_names_the_field_and_the_variants() {
+    let text = scenario("\n    record: (encoding: Protobuff),", &arm(""));
+    let e = error(&text);
+    let line = line_of(&text, "Protobuff");
+    assert!(e.contains(&format!("tests/errors.ron:{line}:")), "{e}");
+    assert!(e.contains("record.encoding"), "{e}");
+    assert!(e.contains("`Json`, `Protobuf`"), "{e}");
+}

@@ -19,8 +19,10 @@ use rst_exec::{
     RunInfo, RunReport, SinkError, Threads,
 };
 use rst_kinematics::{pose_error, Kinematics};
-use rst_record::{McapRecorder, RecordReport, RecorderOptions, RecorderSetup};
-use rst_scenario::{modules, Scenario};
+use rst_record::{
+    Compression, Encoding, McapRecorder, RecordReport, RecorderOptions, RecorderSetup,
+};
+use rst_scenario::{modules, RecordCompression, RecordEncoding, Scenario};
 use serde::Serialize;
 use std::io::{Seek, Write};
 use std::path::{Path, PathBuf};
@@ -53,6 +55,12 @@ pub struct RunArgs {
     /// Do not record (no MCAP file).
     #[arg(long)]
     pub no_record: bool,
+    /// Encoding of the per-cycle messages, overriding the scenario's `record.encoding`.
+    #[arg(long, value_enum, value_name = "ENCODING")]
+    pub encoding: Option<EncodingArg>,
+    /// Chunk compression, overriding the scenario's `record.compression`.
+    #[arg(long, value_enum, value_name = "COMPRESSION")]
+    pub compression: Option<CompressionArg>,
     /// How module stages map to threads.
     #[arg(long, value_enum, default_value_t = ThreadsArg::PerStage)]
     pub threads: ThreadsArg,
@@ -61,6 +69,26 @@ pub struct RunArgs {
     /// that many bytes.
     #[arg(long, value_name = "KIND@N", hide = true)]
     pub inject_fault: Option<String>,
+}
+
+/// `--encoding`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum EncodingArg {
+    /// JSON with JSON schemas (readable payloads).
+    Json,
+    /// Protocol buffers (same content, smaller, cheaper to write).
+    Protobuf,
+}
+
+/// `--compression`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum CompressionArg {
+    /// zstd (smallest files).
+    Zstd,
+    /// LZ4 (cheaper, larger).
+    Lz4,
+    /// Uncompressed chunks.
+    None,
 }
 
 /// `--threads`.
@@ -662,6 +690,19 @@ pub fn run_scenario(
         }
         scenario.duration_s = d;
     }
+    if let Some(e) = args.encoding {
+        scenario.file.record.encoding = match e {
+            EncodingArg::Json => RecordEncoding::Json,
+            EncodingArg::Protobuf => RecordEncoding::Protobuf,
+        };
+    }
+    if let Some(c) = args.compression {
+        scenario.file.record.compression = match c {
+            CompressionArg::Zstd => RecordCompression::Zstd,
+            CompressionArg::Lz4 => RecordCompression::Lz4,
+            CompressionArg::None => RecordCompression::None,
+        };
+    }
     let fault = args.inject_fault.as_deref().map(parse_fault).transpose()?;
     let mut arms = build_arms(&scenario).map_err(|e| UsageError(format!("{e:#}")))?;
     if let Some(f @ (Fault::Error(_) | Fault::Panic(_) | Fault::Nan(_))) = fault {
@@ -851,8 +892,18 @@ pub fn recorder_setup(scenario: &Scenario) -> RecorderSetup {
 
 /// The recorder options of a scenario (its chunk period; defaults otherwise).
 pub fn recorder_options(scenario: &Scenario) -> RecorderOptions {
+    let record = &scenario.file.record;
     RecorderOptions {
         chunk_period_s: scenario.chunk_s,
+        encoding: match record.encoding {
+            RecordEncoding::Json => Encoding::Json,
+            RecordEncoding::Protobuf => Encoding::Protobuf,
+        },
+        compression: match record.compression {
+            RecordCompression::Zstd => Compression::Zstd,
+            RecordCompression::Lz4 => Compression::Lz4,
+            RecordCompression::None => Compression::None,
+        },
         ..RecorderOptions::default()
     }
 }

@@ -165,3 +165,48 @@ fn every_shipped_scenario_shortened_is_byte_identical_run_to_run() {
         assert!(a == b, "{s}: two runs differ");
     }
 }
+
+/// `--encoding` and `--compression` change how the file is written, never what it holds: every
+/// message of the main job read back from a protobuf file (zstd, LZ4 or uncompressed chunks)
+/// has the topic, times, sequence and values of the JSON file's.
+#[test]
+fn encoding_and_compression_options_record_the_same_messages() {
+    let dir = tempdir();
+    let json = run_into("scenarios/dual_arm.ron", &dir.path().join("json.mcap"), &[]);
+    let reference = rst_record::read_messages(&json).unwrap();
+    assert!(reference.len() > 1000);
+    let mut sizes = Vec::new();
+    for (encoding, compression) in [("protobuf", "zstd"), ("protobuf", "none"), ("json", "lz4")] {
+        let name = format!("{encoding}_{compression}.mcap");
+        let bytes = run_into(
+            "scenarios/dual_arm.ron",
+            &dir.path().join(&name),
+            &["--encoding", encoding, "--compression", compression],
+        );
+        assert!(bytes != json, "{name} is the JSON file");
+        let protobuf_channels = mcap::MessageStream::new(&bytes)
+            .unwrap()
+            .map(|m| m.unwrap())
+            .filter(|m| m.channel.message_encoding == "protobuf")
+            .count();
+        if encoding == "protobuf" {
+            assert!(protobuf_channels > 1000, "{name}: {protobuf_channels}");
+        } else {
+            assert_eq!(protobuf_channels, 0, "{name}");
+        }
+        let got = rst_record::read_messages(&bytes).unwrap();
+        assert_eq!(got.len(), reference.len(), "{name}");
+        for (a, b) in got.iter().zip(&reference) {
+            assert_eq!(
+                (&a.topic, a.log_time, a.publish_time, a.sequence),
+                (&b.topic, b.log_time, b.publish_time, b.sequence),
+                "{name}"
+            );
+            assert_eq!(a.value, b.value, "{name}: {} at {}", a.topic, a.log_time);
+        }
+        sizes.push((name, bytes.len()));
+    }
+    // protobuf + zstd is the smallest, uncompressed protobuf is larger than it
+    assert!(sizes[0].1 < json.len(), "{sizes:?} json {}", json.len());
+    assert!(sizes[1].1 > sizes[0].1, "{sizes:?}");
+}

@@ -176,6 +176,8 @@ pub fn run_one(spec: &RunSpec, work_dir: &Path) -> anyhow::Result<Finished> {
         duration: None,
         quiet: true,
         no_record: false,
+        encoding: None,
+        compression: None,
         threads: ThreadsArg::Single,
         inject_fault: None,
     };
