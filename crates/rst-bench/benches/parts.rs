@@ -1,7 +1,8 @@
 //! Where the time of one [`rst_bench::WeightedCycle`] goes, piece by piece, on the K-1607 and
 //! the 100-joint chain: FK alone, FK + Jacobian, forming `J A^-1 J^T`, the 6 x 6 Cholesky
-//! factor-and-solve of the resolver (`Chol6`) beside a square-root-free candidate
-//! (`ldl6_factor_solve`, checked against it), and `qd = A^-1 J^T y`.
+//! factor-and-solve of the resolver (`Chol6::factor_solve`, square-root-free `L D L^T` with the
+//! forward substitution fused in; `chol6_new_then_solve` without the fusion) beside the `L L^T`
+//! Cholesky it replaced (`llt6_factor_solve`, checked against it), and `qd = A^-1 J^T y`.
 //!
 //! Ids `parts/<piece>/<arm>`. Run: `cargo bench -p rst-bench --bench parts`.
 
@@ -28,49 +29,40 @@ fn gram(jac: &Matrix6xX<f64>, inv_w: &[f64]) -> Matrix6<f64> {
     m
 }
 
-/// A candidate for the resolver's 6 x 6 solve, measured here beside `Chol6`: the square-root-
-/// free Cholesky `M = L D L^T` (`L` unit lower triangular), with the forward substitution
-/// `L z = b` carried along the factorisation (it only needs the rows already factored), so the
-/// only serial steps left are the six pivots (one division each, no square root) and the
-/// backward substitution. `None` unless every pivot `D_jj` is positive and finite (exactly
-/// when the Cholesky pivots are).
-fn ldl6_solve(m: &Matrix6<f64>, b: &Vector6<f64>) -> Option<Vector6<f64>> {
-    // l[i][k], k < i: unit lower factor; e[i][k] = l[i][k] * d[k]
+/// The resolver's former 6 x 6 solve, kept here as the reference its replacement is measured
+/// against: Cholesky `M = L L^T` (a square root and a division on each pivot), then the
+/// forward and the backward substitution. `None` unless every pivot is positive and finite.
+fn llt6_solve(m: &Matrix6<f64>, b: &Vector6<f64>) -> Option<Vector6<f64>> {
     let mut l = [[0.0f64; 6]; 6];
-    let mut e = [[0.0f64; 6]; 6];
-    let mut inv_d = [0.0f64; 6];
-    let mut z = [0.0f64; 6];
+    let mut inv_diag = [0.0f64; 6];
     for j in 0..6 {
-        let mut dj = m[(j, j)];
-        for k in 0..j {
-            dj -= e[j][k] * l[j][k];
-        }
-        if !(dj > 0.0 && dj.is_finite()) {
+        let d = m[(j, j)] - l[j][..j].iter().map(|v| v * v).sum::<f64>();
+        if !(d > 0.0 && d.is_finite()) {
             return None;
         }
-        let inv = 1.0 / dj;
-        inv_d[j] = inv;
+        let ljj = d.sqrt();
+        let inv = 1.0 / ljj;
+        l[j][j] = ljj;
+        inv_diag[j] = inv;
         for i in (j + 1)..6 {
-            let mut s = m[(i, j)];
-            for k in 0..j {
-                s -= e[i][k] * l[j][k];
-            }
-            e[i][j] = s;
-            l[i][j] = s * inv;
+            let dot: f64 = l[i][..j].iter().zip(&l[j][..j]).map(|(a, b)| a * b).sum();
+            l[i][j] = (m[(i, j)] - dot) * inv;
         }
-        let mut s = b[j];
-        for k in 0..j {
-            s -= l[j][k] * z[k];
-        }
-        z[j] = s;
     }
-    let mut x = Vector6::zeros();
+    let mut x = *b;
+    for i in 0..6 {
+        let mut s = x[i];
+        for k in 0..i {
+            s -= l[i][k] * x[k];
+        }
+        x[i] = s * inv_diag[i];
+    }
     for i in (0..6).rev() {
-        let mut s = z[i] * inv_d[i];
+        let mut s = x[i];
         for k in (i + 1)..6 {
             s -= l[k][i] * x[k];
         }
-        x[i] = s;
+        x[i] = s * inv_diag[i];
     }
     Some(x)
 }
@@ -119,6 +111,14 @@ fn parts(c: &mut Criterion) {
         group.bench_function(BenchmarkId::new("chol6_factor_solve", name), |b| {
             b.iter(|| {
                 k = (k + 1) % spd.len();
+                let mut y = xdot;
+                Chol6::factor_solve(black_box(&spd[k]), &mut y).expect("spd");
+                black_box(y[0])
+            })
+        });
+        group.bench_function(BenchmarkId::new("chol6_new_then_solve", name), |b| {
+            b.iter(|| {
+                k = (k + 1) % spd.len();
                 let c = Chol6::new(black_box(&spd[k])).expect("spd");
                 let mut y = xdot;
                 c.solve_mut(&mut y);
@@ -130,18 +130,18 @@ fn parts(c: &mut Criterion) {
             // differ by up to cond(M) * eps on the near-singular samples)
             let full = m.symmetric_part() + m.symmetric_part().transpose()
                 - Matrix6::from_diagonal(&m.diagonal());
-            let mut want = xdot;
-            Chol6::new(m).expect("spd").solve_mut(&mut want);
-            let got = ldl6_solve(m, &xdot).expect("spd");
-            for x in [want, got] {
+            let mut got = xdot;
+            Chol6::factor_solve(m, &mut got).expect("spd");
+            let reference = llt6_solve(m, &xdot).expect("spd");
+            for x in [got, reference] {
                 let r = (full * x - xdot).norm();
                 assert!(r <= 1e-13 * full.norm() * x.norm(), "residual {r:e}");
             }
         }
-        group.bench_function(BenchmarkId::new("ldl6_factor_solve", name), |b| {
+        group.bench_function(BenchmarkId::new("llt6_factor_solve", name), |b| {
             b.iter(|| {
                 k = (k + 1) % spd.len();
-                black_box(ldl6_solve(black_box(&spd[k]), &xdot).expect("spd")[0])
+                black_box(llt6_solve(black_box(&spd[k]), &xdot).expect("spd")[0])
             })
         });
         let ys: Vec<Vector6<f64>> = spd

@@ -89,9 +89,8 @@ impl WeightedCycle {
                 }
             }
         }
-        let chol = Chol6::new(&m).ok_or(CycleError::NotPositiveDefinite)?;
         let mut y = *xdot;
-        chol.solve_mut(&mut y);
+        Chol6::factor_solve(&m, &mut y).ok_or(CycleError::NotPositiveDefinite)?;
         for ((v, col), w) in self.qd.iter_mut().zip(jac.column_iter()).zip(inv_weights) {
             *v = w * col.dot(&y);
         }

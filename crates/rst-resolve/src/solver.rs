@@ -173,7 +173,8 @@ impl WeightedSolver {
         }
         let mut lambda = damping.lambda(sigma_min);
         let mut regularised = false;
-        let chol = match factor(m, lambda * lambda, mask) {
+        let b = rhs;
+        let chol = match factor_solve(m, lambda * lambda, mask, &mut rhs) {
             Some(c) => Some(c),
             None => {
                 // Not numerically positive definite (a singular pose with damping off, or every
@@ -182,13 +183,11 @@ impl WeightedSolver {
                 let scale = (0..6).map(|k| m[(k, k)]).fold(0.0, f64::max);
                 let mu = (lambda * lambda).max(1e-12 * scale.max(1e-300));
                 lambda = mu.sqrt();
-                factor(m, mu, mask)
+                factor_solve(m, mu, mask, &mut rhs)
             }
         };
         match chol {
             Some(c) => {
-                let b = rhs;
-                c.solve_mut(&mut rhs);
                 back_substitute(jac, inv_weights, &rhs, qd);
                 if REFINE_STEPS > 0 && lambda == 0.0 {
                     // Corrected semi-normal equations: the residual is taken from J itself, not
@@ -254,8 +253,13 @@ fn back_substitute(
     }
 }
 
-/// Cholesky of `m + mu I` on the active diagonal.
-fn factor(mut m: Matrix6<f64>, mu: f64, mask: TaskMask) -> Option<Chol6> {
+/// Factor `m + mu I` (`mu` on the active diagonal) and solve `(m + mu I) x = b` in place.
+fn factor_solve(
+    mut m: Matrix6<f64>,
+    mu: f64,
+    mask: TaskMask,
+    b: &mut Vector6<f64>,
+) -> Option<Chol6> {
     if mu > 0.0 {
         for k in 0..6 {
             if mask.is_active(k) {
@@ -263,64 +267,113 @@ fn factor(mut m: Matrix6<f64>, mu: f64, mask: TaskMask) -> Option<Chol6> {
             }
         }
     }
-    Chol6::new(&m)
+    Chol6::factor_solve(&m, b)
 }
 
-/// The Cholesky factor `L` (`M = L L^T`) of a symmetric positive definite 6 x 6 matrix, on
-/// stack arrays (a fixed-size specialisation: nalgebra's generic `Cholesky` costs about twice
-/// as much at this size).
+/// The square-root-free Cholesky factorisation `M = L D L^T` (`L` unit lower triangular, `D`
+/// diagonal) of a symmetric positive definite 6 x 6 matrix, on stack arrays. A fixed-size
+/// specialisation: nalgebra's generic `Cholesky` costs about twice as much at this size, and
+/// the `L L^T` form it replaced put a square root and a division on each of the six pivots of
+/// the factorisation's dependency chain, where this form has one division
+/// (`docs/performance.md`, `parts/chol6_factor_solve` against `parts/ldl6_factor_solve`).
 #[derive(Clone, Copy, Debug)]
 pub struct Chol6 {
-    /// Lower triangle, row-major: `l[i][j]` for `j <= i`.
+    /// Unit lower triangle, row-major: `l[i][j]` for `j < i` (the diagonal is 1, not stored).
     l: [[f64; 6]; 6],
-    /// `1 / L_ii`.
-    inv_diag: [f64; 6],
+    /// `D_jj`.
+    d: [f64; 6],
+    /// `1 / D_jj`.
+    inv_d: [f64; 6],
 }
 
 impl Chol6 {
-    /// Factor `m` (only its lower triangle is read); `None` unless every pivot is positive and
-    /// finite (the matrix is numerically positive definite).
+    /// Factor `m` (only its lower triangle is read); `None` unless every pivot `D_jj` is
+    /// positive and finite (the matrix is numerically positive definite; these are the squares
+    /// of the pivots of `L L^T`).
     pub fn new(m: &Matrix6<f64>) -> Option<Self> {
-        let mut l = [[0.0f64; 6]; 6];
-        let mut inv_diag = [0.0f64; 6];
-        for j in 0..6 {
-            let d = m[(j, j)] - l[j][..j].iter().map(|v| v * v).sum::<f64>();
-            if !(d > 0.0 && d.is_finite()) {
-                return None;
-            }
-            let ljj = d.sqrt();
-            let inv = 1.0 / ljj;
-            l[j][j] = ljj;
-            inv_diag[j] = inv;
-            for i in (j + 1)..6 {
-                let dot: f64 = l[i][..j].iter().zip(&l[j][..j]).map(|(a, b)| a * b).sum();
-                l[i][j] = (m[(i, j)] - dot) * inv;
-            }
-        }
-        Some(Self { l, inv_diag })
+        let mut none = Vector6::zeros();
+        Self::factor_forward(m, &mut none)
     }
 
-    /// Solve `M x = b` in place (forward then backward substitution).
+    /// Factor `m` as [`Chol6::new`] does and solve `M x = b` in place in the same pass: the
+    /// forward substitution `L z = b` only needs the rows already factored, so it runs beside
+    /// the factorisation instead of after it (about 40 % less time than `new` then
+    /// [`Chol6::solve_mut`]; the same result to rounding). `b` is unchanged on `None`.
+    pub fn factor_solve(m: &Matrix6<f64>, b: &mut Vector6<f64>) -> Option<Self> {
+        let mut z = *b;
+        let c = Self::factor_forward(m, &mut z)?;
+        c.finish_solve(&mut z);
+        *b = z;
+        Some(c)
+    }
+
+    /// The factorisation, with `L z = b` solved in place alongside.
+    #[inline(always)]
+    fn factor_forward(m: &Matrix6<f64>, b: &mut Vector6<f64>) -> Option<Self> {
+        let mut l = [[0.0f64; 6]; 6];
+        // e[i][k] = l[i][k] * d[k], k < i: saves a multiplication per term below
+        let mut e = [[0.0f64; 6]; 6];
+        let mut d = [0.0f64; 6];
+        let mut inv_d = [0.0f64; 6];
+        for j in 0..6 {
+            let mut dj = m[(j, j)];
+            for k in 0..j {
+                dj -= e[j][k] * l[j][k];
+            }
+            if !(dj > 0.0 && dj.is_finite()) {
+                return None;
+            }
+            let inv = 1.0 / dj;
+            d[j] = dj;
+            inv_d[j] = inv;
+            for i in (j + 1)..6 {
+                let mut s = m[(i, j)];
+                for k in 0..j {
+                    s -= e[i][k] * l[j][k];
+                }
+                e[i][j] = s;
+                l[i][j] = s * inv;
+            }
+            let mut z = b[j];
+            for k in 0..j {
+                z -= l[j][k] * b[k];
+            }
+            b[j] = z;
+        }
+        Some(Self { l, d, inv_d })
+    }
+
+    /// Solve `M x = b` in place: `L z = b`, `z /= D`, `L^T x = z`.
     pub fn solve_mut(&self, b: &mut Vector6<f64>) {
-        for i in 0..6 {
+        for i in 1..6 {
             let mut s = b[i];
             for k in 0..i {
                 s -= self.l[i][k] * b[k];
             }
-            b[i] = s * self.inv_diag[i];
+            b[i] = s;
         }
-        for i in (0..6).rev() {
+        self.finish_solve(b);
+    }
+
+    /// `z /= D`, then `L^T x = z`, in place.
+    #[inline(always)]
+    fn finish_solve(&self, b: &mut Vector6<f64>) {
+        for i in 0..6 {
+            b[i] *= self.inv_d[i];
+        }
+        for i in (0..5).rev() {
             let mut s = b[i];
             for k in (i + 1)..6 {
                 s -= self.l[k][i] * b[k];
             }
-            b[i] = s * self.inv_diag[i];
+            b[i] = s;
         }
     }
 
-    /// `prod L_ii = sqrt(det M)`.
+    /// `sqrt(det M) = prod sqrt(D_jj)` (root by root, so that the product keeps the range of
+    /// the `L L^T` pivots).
     pub fn sqrt_det(&self) -> f64 {
-        (0..6).map(|k| self.l[k][k]).product()
+        self.d.iter().map(|v| v.sqrt()).product()
     }
 }
 
@@ -417,6 +470,10 @@ mod tests {
             let want = nalgebra::Cholesky::new(m).unwrap().solve(&b);
             assert!((got - want).norm() <= 1e-10 * want.norm());
             approx::assert_relative_eq!(c.sqrt_det(), m.determinant().sqrt(), max_relative = 1e-9);
+            let mut fused = b;
+            Chol6::factor_solve(&m, &mut fused).unwrap();
+            assert!((fused - want).norm() <= 1e-10 * want.norm());
+            assert_eq!(fused, got, "the fused solve is the same arithmetic");
         }
         let mut singular = Matrix6::identity();
         singular[(3, 3)] = 0.0;
