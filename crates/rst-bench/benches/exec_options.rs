@@ -15,51 +15,14 @@
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use rst_exec::{ExecConfig, Executive, NullSink, Threads};
+use rst_record::testing::Discard;
 use rst_record::{Compression, Encoding, McapRecorder, RecorderOptions};
 use rst_scenario::Scenario;
 use rst_sim::run::{self, RunSink, WriteSeek};
-use std::io::{Seek, SeekFrom, Write};
 use std::time::{Duration, Instant};
 
 const RATE_HZ: f64 = 1000.0;
 const TICKS: u64 = 2000;
-
-/// Discards and counts.
-#[derive(Default)]
-struct Discard {
-    pos: u64,
-}
-
-impl Write for Discard {
-    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
-        self.pos += buf.len() as u64;
-        Ok(buf.len())
-    }
-    fn flush(&mut self) -> std::io::Result<()> {
-        Ok(())
-    }
-}
-
-impl Seek for Discard {
-    fn seek(&mut self, pos: SeekFrom) -> std::io::Result<u64> {
-        match pos {
-            SeekFrom::Current(0) | SeekFrom::End(0) => Ok(self.pos),
-            SeekFrom::Start(p) if p == self.pos => Ok(p),
-            other => Err(std::io::Error::other(format!("cannot seek to {other:?}"))),
-        }
-    }
-}
-
-fn scenario() -> Scenario {
-    let path = rst_testkit::workspace_root().join("scenarios/dual_arm.ron");
-    let text = std::fs::read_to_string(&path).unwrap();
-    assert!(
-        text.contains("rate_hz: 12.5,"),
-        "dual_arm.ron changed its rate line"
-    );
-    let text = text.replace("rate_hz: 12.5,", "rate_hz: 1000.0,");
-    Scenario::from_str(&path, &text).unwrap()
-}
 
 /// One run: seconds in `Executive::run`.
 fn run_once(s: &Scenario, options: Option<&RecorderOptions>, sink: bool) -> f64 {
@@ -73,7 +36,7 @@ fn run_once(s: &Scenario, options: Option<&RecorderOptions>, sink: bool) -> f64 
         return t.elapsed().as_secs_f64();
     }
     let recorder = options.map(|o| {
-        let out: Box<dyn WriteSeek> = Box::new(Discard::default());
+        let out: Box<dyn WriteSeek> = Box::new(Discard::new());
         McapRecorder::new(out, &run::recorder_setup(s), o).unwrap()
     });
     let mut rs = RunSink::new(s, recorder, None);
@@ -85,7 +48,7 @@ fn run_once(s: &Scenario, options: Option<&RecorderOptions>, sink: bool) -> f64 
 }
 
 fn bench(c: &mut Criterion) {
-    let s = scenario();
+    let s = rst_bench::dual_arm_1khz();
     let base = run::recorder_options(&s);
     let mut variants: Vec<(String, Option<RecorderOptions>, bool)> = Vec::new();
     for (e, encoding) in [("json", Encoding::Json), ("protobuf", Encoding::Protobuf)] {

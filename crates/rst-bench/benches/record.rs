@@ -12,10 +12,9 @@
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use rst_core::{ArmCycle, Tick};
-use rst_record::testing::SineMotion;
+use rst_record::testing::{Discard, SineMotion};
 use rst_record::{ArmSetup, Compression, Encoding, McapRecorder, RecorderOptions, RecorderSetup};
 use std::hint::black_box;
-use std::io::{Seek, SeekFrom, Write};
 
 const RATE_HZ: f64 = 1000.0;
 
@@ -39,35 +38,6 @@ fn motion(s: &RecorderSetup) -> SineMotion {
         .map(|_| rst_testkit::k1607_center_q())
         .collect();
     SineMotion::new(models, q0, 0.3, 20.0)
-}
-
-/// Discards and counts (a `Write + Seek` that does not grow).
-#[derive(Default)]
-struct Sink {
-    pos: u64,
-    len: u64,
-}
-
-impl Write for Sink {
-    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
-        self.pos += buf.len() as u64;
-        self.len = self.len.max(self.pos);
-        Ok(buf.len())
-    }
-    fn flush(&mut self) -> std::io::Result<()> {
-        Ok(())
-    }
-}
-
-impl Seek for Sink {
-    fn seek(&mut self, pos: SeekFrom) -> std::io::Result<u64> {
-        self.pos = match pos {
-            SeekFrom::Start(p) => p,
-            SeekFrom::Current(d) => self.pos.saturating_add_signed(d),
-            SeekFrom::End(d) => self.len.saturating_add_signed(d),
-        };
-        Ok(self.pos)
-    }
 }
 
 fn variants() -> Vec<(String, RecorderOptions)> {
@@ -103,19 +73,19 @@ fn bench(c: &mut Criterion) {
         cycles.push(c0.clone());
     }
     for (name, options) in variants() {
-        let mut rec = McapRecorder::new(Sink::default(), &s, &options).unwrap();
+        let mut rec = McapRecorder::new(Discard::new(), &s, &options).unwrap();
         for (k, cy) in cycles.iter().enumerate() {
             rec.record(&Tick::new(k as u64, 1.0 / RATE_HZ), cy).unwrap();
         }
         let done = rec.finish(&serde_json::json!({})).unwrap();
         println!(
             "record/{name}: {:.0} MCAP bytes per cycle (two arms, 1 kHz, 10 s)",
-            done.writer.len as f64 / ticks as f64
+            done.writer.written() as f64 / ticks as f64
         );
     }
     let mut group = c.benchmark_group("record");
     for (name, options) in variants() {
-        let mut rec = McapRecorder::new(Sink::default(), &s, &options).unwrap();
+        let mut rec = McapRecorder::new(Discard::new(), &s, &options).unwrap();
         let mut k = 0u64;
         group.bench_function(BenchmarkId::new(name, "dual_arm_1khz"), |b| {
             b.iter(|| {

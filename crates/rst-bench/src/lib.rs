@@ -207,6 +207,23 @@ pub fn resident_memory_kib() -> Option<(u64, u64)> {
     Some((field("VmRSS:")?, field("VmHWM:")?))
 }
 
+/// scenarios/dual_arm.ron at 1 kHz instead of its 12.5 Hz (the executive benches and the memory
+/// test). The rate is replaced in the text and the file parsed again, so that everything derived
+/// from the rate is derived anew. Panics if the file is missing, invalid, or no longer has the
+/// `rate_hz: 12.5,` line.
+pub fn dual_arm_1khz() -> rst_scenario::Scenario {
+    let path = rst_testkit::workspace_root().join("scenarios/dual_arm.ron");
+    let text = std::fs::read_to_string(&path)
+        .unwrap_or_else(|e| panic!("reading {}: {e}", path.display()));
+    assert!(
+        text.contains("rate_hz: 12.5,"),
+        "dual_arm.ron changed its rate line"
+    );
+    let text = text.replace("rate_hz: 12.5,", "rate_hz: 1000.0,");
+    rst_scenario::Scenario::from_str(&path, &text)
+        .unwrap_or_else(|e| panic!("parsing {} at 1 kHz: {e}", path.display()))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

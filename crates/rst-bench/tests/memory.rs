@@ -25,18 +25,6 @@ const RATE_HZ: f64 = 1000.0;
 /// Cycles between two samples of the resident set (1 s of sim time, one chunk).
 const SAMPLE_EVERY: u64 = 1000;
 
-/// scenarios/dual_arm.ron at 1 kHz.
-fn scenario() -> Scenario {
-    let path = rst_testkit::workspace_root().join("scenarios/dual_arm.ron");
-    let text = std::fs::read_to_string(&path).unwrap();
-    assert!(
-        text.contains("rate_hz: 12.5,"),
-        "dual_arm.ron changed its rate line"
-    );
-    let text = text.replace("rate_hz: 12.5,", "rate_hz: 1000.0,");
-    Scenario::from_str(&path, &text).unwrap()
-}
-
 /// The run's own sink, sampling `(tick, VmRSS, VmHWM)` every [`SAMPLE_EVERY`] cycles.
 struct Sampling {
     inner: RunSink,
@@ -83,7 +71,7 @@ fn resident_memory_does_not_grow_with_the_run_length() {
         return;
     }
     let dir = tempfile::tempdir().unwrap();
-    let s = scenario();
+    let s = rst_bench::dual_arm_1khz();
     // warm-up: sizes the allocator's pools and every reused buffer
     run(&s, 2_000, &dir.path().join("warmup.mcap"));
     let ticks = 16_000;

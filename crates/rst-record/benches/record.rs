@@ -3,9 +3,10 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use rst_core::{ArmCycle, Tick};
+use rst_record::testing::Discard;
 use rst_record::{ArmSetup, McapRecorder, RecorderOptions, RecorderSetup};
 use std::hint::black_box;
-use std::io::{Cursor, Seek, SeekFrom, Write};
+use std::io::Cursor;
 
 const RATE_HZ: f64 = 1000.0;
 
@@ -41,35 +42,6 @@ fn fill(cycles: &mut [ArmCycle], k: u64) {
     }
 }
 
-/// Discards what it is given and counts it (a `Write + Seek` that does not grow).
-#[derive(Default)]
-struct Sink {
-    pos: u64,
-    len: u64,
-}
-
-impl Write for Sink {
-    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
-        self.pos += buf.len() as u64;
-        self.len = self.len.max(self.pos);
-        Ok(buf.len())
-    }
-    fn flush(&mut self) -> std::io::Result<()> {
-        Ok(())
-    }
-}
-
-impl Seek for Sink {
-    fn seek(&mut self, pos: SeekFrom) -> std::io::Result<u64> {
-        self.pos = match pos {
-            SeekFrom::Start(p) => p,
-            SeekFrom::Current(d) => self.pos.saturating_add_signed(d),
-            SeekFrom::End(d) => self.len.saturating_add_signed(d),
-        };
-        Ok(self.pos)
-    }
-}
-
 fn bytes_per_cycle(arms: usize, seconds: f64) -> f64 {
     let s = setup(arms);
     let mut rec = McapRecorder::new(Cursor::new(Vec::new()), &s, &RecorderOptions::default())
@@ -94,7 +66,7 @@ fn bench(c: &mut Criterion) {
             bytes_per_cycle(arms, 10.0)
         );
         let s = setup(arms);
-        let mut rec = McapRecorder::new(Sink::default(), &s, &RecorderOptions::default())
+        let mut rec = McapRecorder::new(Discard::new(), &s, &RecorderOptions::default())
             .expect("valid setup");
         let mut cycles = vec![ArmCycle::zeros(7); arms];
         let mut k = 0u64;

@@ -1,11 +1,64 @@
 //! Test helpers: an in-memory output that can be inspected while the recorder owns it, and
-//! that can be told to fail after a number of bytes (a full disk, a dead network share).
+//! that can be told to fail after a number of bytes (a full disk, a dead network share); an
+//! output that discards and counts (benchmarks); a smooth joint motion to record.
 
 use nalgebra::{Isometry3, Vector6};
 use rst_core::{ArmCycle, CommandStatus, Tick};
 use rst_kinematics::{pose_error, ArmModel, Kinematics};
 use std::io::{self, Cursor, Seek, SeekFrom, Write};
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard};
+
+/// A `Write + Seek` output that discards its bytes and counts them: the recorder's `/dev/null`,
+/// so that a benchmark times the recording and not a disk. [`Discard::counter`] shares the count
+/// with the caller, who can read it after the recorder has taken the output. Seeking reports the
+/// position only: a seek anywhere else is an error, so that a writer which went back to patch
+/// bytes would be noticed instead of silently measured.
+#[derive(Debug, Default)]
+pub struct Discard {
+    pos: u64,
+    written: Arc<AtomicU64>,
+}
+
+impl Discard {
+    /// An output at position 0 with nothing written.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// The shared count of bytes written, for reading after the output was handed over.
+    pub fn counter(&self) -> Arc<AtomicU64> {
+        Arc::clone(&self.written)
+    }
+
+    /// Bytes written so far.
+    pub fn written(&self) -> u64 {
+        self.written.load(Ordering::Relaxed)
+    }
+}
+
+impl Write for Discard {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        self.written.fetch_add(buf.len() as u64, Ordering::Relaxed);
+        self.pos += buf.len() as u64;
+        Ok(buf.len())
+    }
+    fn flush(&mut self) -> io::Result<()> {
+        Ok(())
+    }
+}
+
+impl Seek for Discard {
+    fn seek(&mut self, pos: SeekFrom) -> io::Result<u64> {
+        match pos {
+            SeekFrom::Current(0) | SeekFrom::End(0) => Ok(self.pos),
+            SeekFrom::Start(p) if p == self.pos => Ok(p),
+            other => Err(io::Error::other(format!(
+                "the discarding output cannot seek to {other:?}"
+            ))),
+        }
+    }
+}
 
 /// An in-memory `Write + Seek` output shared with the test: clone it, give one clone to the
 /// recorder, and read [`SharedWriter::contents`] from the other at any time (what a killed

@@ -24,48 +24,18 @@
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use rst_exec::{ExecConfig, Executive, NullSink, Threads};
+use rst_record::testing::Discard;
 use rst_record::McapRecorder;
 use rst_scenario::Scenario;
 use rst_sim::run::{self, RunSink, WriteSeek};
-use std::io::{Seek, SeekFrom, Write};
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::Arc;
+use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 
 /// Control rate of the benchmark \[Hz\].
 const RATE_HZ: f64 = 1000.0;
 /// Ticks per run: 2 s of sim time at 1 kHz.
 const TICKS: u64 = 2000;
-
-/// A `/dev/null` for the recorder that counts the bytes it is given.
-struct Discard {
-    written: Arc<AtomicU64>,
-    pos: u64,
-}
-
-impl Write for Discard {
-    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
-        self.written.fetch_add(buf.len() as u64, Ordering::Relaxed);
-        self.pos += buf.len() as u64;
-        Ok(buf.len())
-    }
-    fn flush(&mut self) -> std::io::Result<()> {
-        Ok(())
-    }
-}
-
-impl Seek for Discard {
-    fn seek(&mut self, pos: SeekFrom) -> std::io::Result<u64> {
-        match pos {
-            SeekFrom::Current(0) | SeekFrom::End(0) => Ok(self.pos),
-            SeekFrom::Start(p) if p == self.pos => Ok(p),
-            other => Err(std::io::Error::other(format!(
-                "the counting sink cannot seek to {other:?}"
-            ))),
-        }
-    }
-}
 
 /// scenarios/dual_arm.ron at 1 kHz, with its first `arms` arms.
 fn scenario(arms: usize) -> Scenario {
@@ -96,7 +66,8 @@ fn run_once(s: &Scenario, sink: Sink, threads: Threads, ticks: u64) -> (f64, u64
     let mut config = ExecConfig::new(RATE_HZ, ticks);
     config.threads = threads;
     let exec = Executive::new(config, arms).unwrap();
-    let written = Arc::new(AtomicU64::new(0));
+    let discard = Discard::new();
+    let written = discard.counter();
     let elapsed = match sink {
         Sink::None => {
             let t = Instant::now();
@@ -105,10 +76,7 @@ fn run_once(s: &Scenario, sink: Sink, threads: Threads, ticks: u64) -> (f64, u64
         }
         Sink::Record | Sink::NoRecord => {
             let recorder = (sink == Sink::Record).then(|| {
-                let out: Box<dyn WriteSeek> = Box::new(Discard {
-                    written: written.clone(),
-                    pos: 0,
-                });
+                let out: Box<dyn WriteSeek> = Box::new(discard);
                 McapRecorder::new(out, &run::recorder_setup(s), &run::recorder_options(s)).unwrap()
             });
             let mut rs = RunSink::new(s, recorder, Some(PathBuf::from("bench.mcap")));
