@@ -472,15 +472,15 @@ impl<W: Write + Seek> McapRecorder<W> {
             });
         }
         let log_time = index * self.dt_ns;
-        emit(
-            &mut self.writer,
-            &self.label,
-            &mut self.buf,
-            &mut self.seq,
-            topic.0,
+        Out {
+            writer: &mut self.writer,
+            label: &self.label,
+            encoding: self.encoding,
+            buf: &mut self.buf,
+            seq: &mut self.seq,
             log_time,
-            msg,
-        )?;
+        }
+        .emit_json(topic.0, msg)?;
         self.last_log_time = self.last_log_time.max(log_time);
         Ok(())
     }
@@ -560,6 +560,15 @@ impl<W: Write + Seek> McapRecorder<W> {
             _ => {}
         }
 
+        let mut out = Out {
+            writer: &mut self.writer,
+            label,
+            encoding: self.encoding,
+            buf: &mut self.buf,
+            seq: &mut self.seq,
+            log_time,
+        };
+
         // kinematics and events of every arm
         for (state, c) in self.arms.iter_mut().zip(arms) {
             update_arm(state, c);
@@ -591,15 +600,7 @@ impl<W: Write + Seek> McapRecorder<W> {
                 })
                 .collect();
             let scene = scene_update(t, &scene_arms);
-            emit(
-                &mut self.writer,
-                label,
-                &mut self.buf,
-                &mut self.seq,
-                self.ch_scene,
-                log_time,
-                &scene,
-            )?;
+            out.emit_json(self.ch_scene, &scene)?;
             for (s, c) in self.arms.iter_mut().zip(arms) {
                 s.goal_in_scene = c.command.goal_in_base.is_some();
             }
@@ -607,19 +608,7 @@ impl<W: Write + Seek> McapRecorder<W> {
         }
 
         for (state, c) in self.arms.iter().zip(arms) {
-            write_arm(
-                &mut self.writer,
-                label,
-                self.encoding,
-                &mut self.buf,
-                &mut self.seq,
-                state,
-                c,
-                t,
-                tick.index,
-                t_s,
-                log_time,
-            )?;
+            write_arm(&mut out, state, c, t, tick.index, t_s)?;
         }
 
         // /tf: every frame of every arm
@@ -627,32 +616,10 @@ impl<W: Write + Seek> McapRecorder<W> {
             t,
             arms: &self.arms,
         };
-        emit_as(
-            &mut self.writer,
-            label,
-            self.encoding,
-            &mut self.buf,
-            &mut self.seq,
-            self.ch_tf,
-            log_time,
-            &tf,
-            |b| tf.proto(b),
-        )?;
+        out.emit_as(self.ch_tf, &tf, |b| tf.proto(b))?;
 
         if let Some(coord) = self.coordination.as_mut() {
-            write_coordination(
-                &mut self.writer,
-                label,
-                self.encoding,
-                &mut self.buf,
-                &mut self.seq,
-                coord,
-                &self.arms,
-                t,
-                tick.index,
-                t_s,
-                log_time,
-            )?;
+            write_coordination(&mut out, coord, &self.arms, t, tick.index, t_s)?;
         }
 
         // /log: one line per event
@@ -668,15 +635,7 @@ impl<W: Write + Seek> McapRecorder<W> {
                     file: "",
                     line: 0,
                 };
-                emit(
-                    &mut self.writer,
-                    label,
-                    &mut self.buf,
-                    &mut self.seq,
-                    self.ch_log,
-                    log_time,
-                    &msg,
-                )?;
+                out.emit_json(self.ch_log, &msg)?;
             }
         }
 
@@ -756,66 +715,61 @@ fn mcap_error(label: &str, e: mcap::McapError) -> RecordError {
     }
 }
 
-/// Write one per-cycle message on channel `ch` at `log_time` in the recorder's `encoding`:
-/// `msg` serialised as JSON, or `proto` writing its protobuf form into `buf`.
-#[allow(clippy::too_many_arguments)]
-#[inline]
-fn emit_as<W: Write + Seek, T: Serialize + ?Sized>(
-    writer: &mut Writer<W>,
-    label: &str,
+/// Where a cycle's messages go: the MCAP writer and what every message of the cycle shares (the
+/// output's label for errors, the encoding, the reused payload buffer, the channels' sequence
+/// numbers and the log time).
+struct Out<'a, W: Write + Seek> {
+    writer: &'a mut Writer<W>,
+    label: &'a str,
     encoding: Encoding,
-    buf: &mut Vec<u8>,
-    seq: &mut [u32],
-    ch: u16,
+    buf: &'a mut Vec<u8>,
+    seq: &'a mut [u32],
     log_time: u64,
-    msg: &T,
-    proto: impl FnOnce(&mut Vec<u8>),
-) -> Result<(), RecordError> {
-    match encoding {
-        Encoding::Json => emit(writer, label, buf, seq, ch, log_time, msg),
-        Encoding::Protobuf => {
-            buf.clear();
-            proto(buf);
-            write_payload(writer, label, buf, seq, ch, log_time)
+}
+
+impl<W: Write + Seek> Out<'_, W> {
+    /// One per-cycle message on channel `ch` in the recorder's encoding: `msg` serialised as
+    /// JSON, or `proto` writing its protobuf form into the buffer.
+    #[inline]
+    fn emit_as<T: Serialize + ?Sized>(
+        &mut self,
+        ch: u16,
+        msg: &T,
+        proto: impl FnOnce(&mut Vec<u8>),
+    ) -> Result<(), RecordError> {
+        match self.encoding {
+            Encoding::Json => self.emit_json(ch, msg),
+            Encoding::Protobuf => {
+                self.buf.clear();
+                proto(self.buf);
+                self.write_payload(ch)
+            }
         }
     }
-}
 
-/// Serialise `msg` into `buf` and write it on channel `ch` at `log_time`.
-fn emit<W: Write + Seek, T: Serialize + ?Sized>(
-    writer: &mut Writer<W>,
-    label: &str,
-    buf: &mut Vec<u8>,
-    seq: &mut [u32],
-    ch: u16,
-    log_time: u64,
-    msg: &T,
-) -> Result<(), RecordError> {
-    buf.clear();
-    serde_json::to_writer(&mut *buf, msg)?;
-    write_payload(writer, label, buf, seq, ch, log_time)
-}
+    /// `msg` serialised as JSON on channel `ch`, whatever the encoding (the JSON-schema channels:
+    /// `/scene`, `/log`, the custom topics).
+    fn emit_json<T: Serialize + ?Sized>(&mut self, ch: u16, msg: &T) -> Result<(), RecordError> {
+        self.buf.clear();
+        serde_json::to_writer(&mut *self.buf, msg)?;
+        self.write_payload(ch)
+    }
 
-/// Write the payload `buf` on channel `ch` at `log_time`, with the channel's next sequence.
-fn write_payload<W: Write + Seek>(
-    writer: &mut Writer<W>,
-    label: &str,
-    buf: &[u8],
-    seq: &mut [u32],
-    ch: u16,
-    log_time: u64,
-) -> Result<(), RecordError> {
-    let s = &mut seq[usize::from(ch)];
-    let header = MessageHeader {
-        channel_id: ch,
-        sequence: *s,
-        log_time,
-        publish_time: log_time,
-    };
-    *s = s.wrapping_add(1);
-    writer
-        .write_to_known_channel(&header, buf)
-        .map_err(|e| mcap_error(label, e))
+    /// The payload in the buffer on channel `ch`, with the channel's next sequence number.
+    fn write_payload(&mut self, ch: u16) -> Result<(), RecordError> {
+        let s = &mut self.seq[usize::from(ch)];
+        let header = MessageHeader {
+            channel_id: ch,
+            sequence: *s,
+            log_time: self.log_time,
+            publish_time: self.log_time,
+        };
+        *s = s.wrapping_add(1);
+        let label = self.label;
+        self.writer
+            .write_to_known_channel(&header, self.buf)
+            .map_err(|e| mcap_error(label, e))
+    }
 }
 
 fn run_metadata(setup: &RecorderSetup) -> Vec<Metadata> {
@@ -1038,19 +992,13 @@ fn nan3() -> Vector3<f64> {
     Vector3::repeat(f64::NAN)
 }
 
-#[allow(clippy::too_many_arguments)]
 fn write_arm<W: Write + Seek>(
-    writer: &mut Writer<W>,
-    label: &str,
-    encoding: Encoding,
-    buf: &mut Vec<u8>,
-    seq: &mut [u32],
+    out: &mut Out<'_, W>,
     s: &ArmState,
     c: &ArmCycle,
     t: Time,
     tick: u64,
     t_s: f64,
-    log_time: u64,
 ) -> Result<(), RecordError> {
     let js = JointStateMsg {
         timestamp: t,
@@ -1065,17 +1013,7 @@ fn write_arm<W: Write + Seek>(
         at_stop: FlagTest(&c.plant_flags, STOP_BITS),
         rate_limited: FlagTest(&c.plant_flags, JointFlags::RATE_LIMITED.0),
     };
-    emit_as(
-        writer,
-        label,
-        encoding,
-        buf,
-        seq,
-        s.ch_joint_state,
-        log_time,
-        &js,
-        |b| js.proto(b),
-    )?;
+    out.emit_as(s.ch_joint_state, &js, |b| js.proto(b))?;
 
     let r_wb = s.world_from_base.rotation;
     let (position, orientation, twist) = if s.valid {
@@ -1152,17 +1090,7 @@ fn write_arm<W: Write + Seek>(
         actual_position_error_m: actual_pe,
         actual_angle_error_rad: actual_ae,
     };
-    emit_as(
-        writer,
-        label,
-        encoding,
-        buf,
-        seq,
-        s.ch_por,
-        log_time,
-        &por,
-        |b| por.proto(b),
-    )?;
+    out.emit_as(s.ch_por, &por, |b| por.proto(b))?;
 
     let d = &c.joint_command.diagnostics;
     let res = ResolverMsg {
@@ -1180,17 +1108,7 @@ fn write_arm<W: Write + Seek>(
         reasons: d.reasons.0,
         reason_names: ReasonNames(d.reasons),
     };
-    emit_as(
-        writer,
-        label,
-        encoding,
-        buf,
-        seq,
-        s.ch_resolver,
-        log_time,
-        &res,
-        |b| res.proto(b),
-    )?;
+    out.emit_as(s.ch_resolver, &res, |b| res.proto(b))?;
 
     if !s.events.is_empty() {
         let ev = EventsMsg {
@@ -1202,34 +1120,18 @@ fn write_arm<W: Write + Seek>(
                 joint_names: &s.joint_names,
             },
         };
-        emit_as(
-            writer,
-            label,
-            encoding,
-            buf,
-            seq,
-            s.ch_events,
-            log_time,
-            &ev,
-            |b| ev.proto(b),
-        )?;
+        out.emit_as(s.ch_events, &ev, |b| ev.proto(b))?;
     }
     Ok(())
 }
 
-#[allow(clippy::too_many_arguments)]
 fn write_coordination<W: Write + Seek>(
-    writer: &mut Writer<W>,
-    label: &str,
-    encoding: Encoding,
-    buf: &mut Vec<u8>,
-    seq: &mut [u32],
+    out: &mut Out<'_, W>,
     coord: &mut Coordination,
     arms: &[ArmState],
     t: Time,
     tick: u64,
     t_s: f64,
-    log_time: u64,
 ) -> Result<(), RecordError> {
     let reference = &arms[0];
     let p0 = reference.world_from_por.translation.vector;
@@ -1312,17 +1214,7 @@ fn write_coordination<W: Write + Seek>(
             ids: &coord.ids,
         },
     };
-    emit_as(
-        writer,
-        label,
-        encoding,
-        buf,
-        seq,
-        coord.channel,
-        log_time,
-        &msg,
-        |b| msg.proto(b),
-    )
+    out.emit_as(coord.channel, &msg, |b| msg.proto(b))
 }
 
 /// `/tf` of all arms: world -> base -> link1 .. linkN -> por, and base -> goal.
