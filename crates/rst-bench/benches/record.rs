@@ -31,13 +31,7 @@ fn setup() -> RecorderSetup {
 }
 
 fn motion(s: &RecorderSetup) -> SineMotion {
-    let models = s.arms.iter().map(|a| a.model.clone()).collect();
-    let q0 = s
-        .arms
-        .iter()
-        .map(|_| rst_testkit::k1607_center_q())
-        .collect();
-    SineMotion::new(models, q0, 0.3, 20.0)
+    SineMotion::for_setup(s, &rst_testkit::k1607_center_q(), 0.3, 20.0)
 }
 
 fn variants() -> Vec<(String, RecorderOptions)> {

@@ -47,16 +47,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut setup = RecorderSetup::new("demo_sine", rate_hz, setup_arms);
     setup.scenario_text = "// demo: sine joint motion, no scenario file\n".to_string();
     setup.parameters_si = format!("{{\"rate_hz\": {rate_hz}, \"duration_s\": {seconds}}}");
-    let mut motion = SineMotion::new(
-        setup.arms.iter().map(|a| a.model.clone()).collect(),
-        setup
-            .arms
-            .iter()
-            .map(|_| rst_testkit::k1607_center_q())
-            .collect(),
-        0.6,
-        seconds,
-    );
+    let mut motion = SineMotion::for_setup(&setup, &rst_testkit::k1607_center_q(), 0.6, seconds);
     let mut cycles: Vec<ArmCycle> = setup.arms.iter().map(|_| ArmCycle::zeros(7)).collect();
     let mut rec = McapRecorder::create(&out, &setup, &options)?;
     let started = std::time::Instant::now();

@@ -34,13 +34,7 @@ fn setup(arms: usize) -> RecorderSetup {
 
 /// 120 cycles of sine motion with something unusual in most of them.
 fn record(s: &RecorderSetup, encoding: Encoding) -> Vec<u8> {
-    let models = s.arms.iter().map(|a| a.model.clone()).collect();
-    let q0 = s
-        .arms
-        .iter()
-        .map(|_| rst_testkit::k1607_center_q())
-        .collect();
-    let mut motion = SineMotion::new(models, q0, 0.4, 2.0);
+    let mut motion = SineMotion::for_setup(s, &rst_testkit::k1607_center_q(), 0.4, 2.0);
     let mut cycles: Vec<ArmCycle> = s
         .arms
         .iter()

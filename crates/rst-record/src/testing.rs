@@ -191,6 +191,18 @@ impl SineMotion {
         m
     }
 
+    /// Motion of every arm of `setup` about the same start pose `q0` over `duration_s`.
+    pub fn for_setup(
+        setup: &crate::RecorderSetup,
+        q0: &[f64],
+        amplitude_rad: f64,
+        duration_s: f64,
+    ) -> Self {
+        let models = setup.arms.iter().map(|a| a.model.clone()).collect();
+        let q0 = setup.arms.iter().map(|_| q0.to_vec()).collect();
+        Self::new(models, q0, amplitude_rad, duration_s)
+    }
+
     /// Joint angles \[rad\] and rates [rad/s] of arm `a` at time `t_s`.
     pub fn joint_motion(&self, a: usize, t_s: f64) -> (Vec<f64>, Vec<f64>) {
         let model = &self.models[a];

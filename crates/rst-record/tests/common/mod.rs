@@ -36,13 +36,7 @@ pub fn setup(arms: usize, rate_hz: f64) -> RecorderSetup {
 }
 
 pub fn motion(setup: &RecorderSetup, duration_s: f64) -> SineMotion {
-    let models = setup.arms.iter().map(|a| a.model.clone()).collect();
-    let q0 = setup
-        .arms
-        .iter()
-        .map(|_| rst_testkit::k1607_center_q())
-        .collect();
-    SineMotion::new(models, q0, 0.4, duration_s)
+    SineMotion::for_setup(setup, &rst_testkit::k1607_center_q(), 0.4, duration_s)
 }
 
 pub fn cycles(setup: &RecorderSetup) -> Vec<ArmCycle> {
