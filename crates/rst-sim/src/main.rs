@@ -5,21 +5,32 @@
 //! some arm stalled or did not arrive; 4 a module failure; 5 a write failure; 6 a real-time
 //! overrun with the `Abort` policy; 130 interrupted (SIGINT).
 //!
-//! Logs: `RUST_LOG` (e.g. `RUST_LOG=rst_exec=debug`) selects tracing output on stderr; the
-//! default shows warnings and errors.
+//! Logs: `RUST_LOG` selects tracing output on stderr by target and level, comma separated
+//! (`RUST_LOG=debug`, `RUST_LOG=rst_exec=debug,warn`); the default shows warnings and errors.
+//! Span and field filters (`[span{field}]`) are not taken: the simple target filter keeps the
+//! regular-expression engine out of the build.
 
 use clap::Parser;
 use std::process::ExitCode;
+use tracing_subscriber::filter::{LevelFilter, Targets};
+use tracing_subscriber::prelude::*;
 
 fn main() -> ExitCode {
     let cli = rst_sim::Cli::parse();
-    tracing_subscriber::fmt()
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env()
-                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn")),
+    let filter = match std::env::var("RUST_LOG") {
+        Ok(spec) if !spec.trim().is_empty() => spec.parse::<Targets>().unwrap_or_else(|e| {
+            eprintln!("warning: RUST_LOG={spec:?} is not a target filter ({e}); showing warnings");
+            Targets::new().with_default(LevelFilter::WARN)
+        }),
+        _ => Targets::new().with_default(LevelFilter::WARN),
+    };
+    tracing_subscriber::registry()
+        .with(
+            tracing_subscriber::fmt::layer()
+                .with_writer(std::io::stderr)
+                .without_time()
+                .with_filter(filter),
         )
-        .with_writer(std::io::stderr)
-        .without_time()
         .init();
     // Unlocked handles: the run's threads (progress bar, tracing) write to stderr too, and a
     // lock held here for the whole command would freeze them.

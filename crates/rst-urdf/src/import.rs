@@ -1,12 +1,12 @@
 //! URDF -> [`ArmModel`]: the serial chain between a base link and a tip link.
 
 use crate::options::{GeometryForm, UrdfOptions, CONTINUOUS_STOPS_DEG};
-use crate::xml::{self, XmlIndex};
+use crate::xml::{self, JointKind, XmlIndex};
 use crate::UrdfError;
-use nalgebra::{Isometry3, Matrix3, Matrix6xX, Translation3, Unit, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Matrix3, Matrix6xX, Unit, UnitQuaternion, Vector3};
 use rst_core::source::Position;
 use rst_kinematics::model::{AxisRow, DhRow, JointSpec};
-use rst_kinematics::{from_rpy, ArmModel, ArmSpec, Geometry, KinematicsError};
+use rst_kinematics::{ArmModel, ArmSpec, Geometry, KinematicsError};
 use std::collections::{HashMap, HashSet};
 use std::path::Path;
 
@@ -127,12 +127,6 @@ pub fn import_urdf_file(
     import_urdf_str(&file, &text, options)
 }
 
-fn iso(pose: &urdf_rs::Pose) -> Isometry3<f64> {
-    let [x, y, z] = pose.xyz.0;
-    let [r, p, yaw] = pose.rpy.0;
-    Isometry3::from_parts(Translation3::new(x, y, z), from_rpy(r, p, yaw))
-}
-
 /// Round to `1/scale` when within `tol` of it (cosmetic: 90.00000000000001 -> 90).
 fn snap(x: f64, scale: f64, tol: f64) -> f64 {
     let r = (x * scale).round() / scale;
@@ -224,20 +218,15 @@ pub fn import_urdf_str(
     options: &UrdfOptions,
 ) -> Result<UrdfImport, UrdfError> {
     let idx: XmlIndex = xml::index(file, text)?;
-    let robot = urdf_rs::read_from_string(text).map_err(|e| UrdfError::Invalid {
-        file: file.to_string(),
-        pos: None,
-        element: "URDF".into(),
-        message: e.to_string(),
-    })?;
+    let joints = &idx.joint_list;
     let joint_pos = |name: &str| idx.joints.get(name).and_then(|p| p.joint);
     let link_pos = |name: &str| idx.links.get(name).copied();
 
     // Every joint's links exist; every link has at most one parent joint.
     let mut parent_of: HashMap<&str, usize> = HashMap::new();
     let mut children_of: HashMap<&str, Vec<usize>> = HashMap::new();
-    for (k, j) in robot.joints.iter().enumerate() {
-        for (role, link) in [("parent", &j.parent.link), ("child", &j.child.link)] {
+    for (k, j) in joints.iter().enumerate() {
+        for (role, link) in [("parent", &j.parent), ("child", &j.child)] {
             if !idx.links.contains_key(link.as_str()) {
                 return Err(UrdfError::MissingLink {
                     file: file.into(),
@@ -248,23 +237,20 @@ pub fn import_urdf_str(
                 });
             }
         }
-        if let Some(other) = parent_of.insert(j.child.link.as_str(), k) {
+        if let Some(other) = parent_of.insert(j.child.as_str(), k) {
             return Err(UrdfError::NotATree {
                 file: file.into(),
-                pos: link_pos(&j.child.link),
-                link: j.child.link.clone(),
+                pos: link_pos(&j.child),
+                link: j.child.clone(),
                 message: format!(
                     "is the child of two joints, `{}` and `{}`: the URDF is not a tree",
-                    robot.joints[other].name, j.name
+                    joints[other].name, j.name
                 ),
             });
         }
-        children_of
-            .entry(j.parent.link.as_str())
-            .or_default()
-            .push(k);
+        children_of.entry(j.parent.as_str()).or_default().push(k);
     }
-    // Children in file order (urdf-rs keeps the order of the joints).
+    // Children in file order.
     let known = || idx.link_order.clone();
 
     let base: String = match &options.base_link {
@@ -333,7 +319,7 @@ pub fn import_urdf_str(
                 match parent_of.get(cur) {
                     Some(&k) => {
                         path.push(k);
-                        cur = robot.joints[k].parent.link.as_str();
+                        cur = joints[k].parent.as_str();
                     }
                     None => {
                         return Err(UrdfError::NotBelow {
@@ -359,14 +345,14 @@ pub fn import_urdf_str(
                     None | Some([]) => break,
                     Some([k]) => {
                         path.push(*k);
-                        cur = robot.joints[*k].child.link.as_str();
+                        cur = joints[*k].child.as_str();
                     }
                     Some(many) => {
                         return Err(UrdfError::Branch {
                             file: file.into(),
                             pos: link_pos(cur),
                             link: cur.to_string(),
-                            children: many.iter().map(|&k| robot.joints[k].name.clone()).collect(),
+                            children: many.iter().map(|&k| joints[k].name.clone()).collect(),
                         })
                     }
                 }
@@ -380,29 +366,29 @@ pub fn import_urdf_str(
     let mut acc = Isometry3::identity();
     let mut fixed = Vec::new();
     let mut axes = Vec::new();
-    let mut moving: Vec<&urdf_rs::Joint> = Vec::new();
+    let mut moving: Vec<&xml::Joint> = Vec::new();
     for &k in &path {
-        let j = &robot.joints[k];
-        let origin = iso(&j.origin);
-        match j.joint_type {
-            urdf_rs::JointType::Fixed => acc *= origin,
-            urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => {
+        let j = &joints[k];
+        let origin = j.origin;
+        match j.kind {
+            JointKind::Fixed => acc *= origin,
+            JointKind::Revolute | JointKind::Continuous => {
                 if let Some(m) = &j.mimic {
                     return Err(UrdfError::Mimic {
                         file: file.into(),
                         pos: idx.joints.get(&j.name).and_then(|p| p.mimic.or(p.joint)),
                         joint: j.name.clone(),
-                        mimicked: m.joint.clone(),
+                        mimicked: m.clone(),
                     });
                 }
-                let a = Vector3::from(j.axis.xyz.0);
+                let a = Vector3::from(j.axis);
                 let norm = a.norm();
                 if !(norm.is_finite() && norm > 1e-9) {
                     return Err(UrdfError::Joint {
                         file: file.into(),
                         pos: idx.joints.get(&j.name).and_then(|p| p.axis.or(p.joint)),
                         joint: j.name.clone(),
-                        message: format!("<axis xyz> {:?} has no direction", j.axis.xyz.0),
+                        message: format!("<axis xyz> {:?} has no direction", j.axis),
                     });
                 }
                 fixed.push(acc * origin);
@@ -410,12 +396,12 @@ pub fn import_urdf_str(
                 acc = Isometry3::identity();
                 moving.push(j);
             }
-            ref other => {
+            other => {
                 return Err(UrdfError::UnsupportedJoint {
                     file: file.into(),
                     pos: joint_pos(&j.name),
                     joint: j.name.clone(),
-                    kind: format!("{other:?}").to_lowercase(),
+                    kind: other.as_str().to_string(),
                     tip: tip.clone(),
                 })
             }
@@ -436,7 +422,7 @@ pub fn import_urdf_str(
     let n = chain.dof();
     let names: Vec<String> = moving.iter().map(|j| j.name.clone()).collect();
     let positions: Vec<Option<Position>> = names.iter().map(|nm| joint_pos(nm)).collect();
-    let off_chain = robot.joints.len() - path.len();
+    let off_chain = joints.len() - path.len();
     if off_chain > 0 {
         notes.push(format!(
             "{off_chain} joint(s) off the chain from `{base}` to `{tip}` ignored"
@@ -481,8 +467,8 @@ pub fn import_urdf_str(
             message,
         };
         let l = &j.limit;
-        let (low_deg, high_deg) = match j.joint_type {
-            urdf_rs::JointType::Continuous => {
+        let (low_deg, high_deg) = match j.kind {
+            JointKind::Continuous => {
                 notes.push(format!(
                     "joint `{}`: continuous, stops set to +-{stops} deg",
                     j.name
@@ -597,7 +583,7 @@ pub fn import_urdf_str(
     link_lengths_m.push(((t * tail).translation.vector - prev).norm());
 
     let spec = ArmSpec {
-        name: options.name.clone().unwrap_or_else(|| robot.name.clone()),
+        name: options.name.clone().unwrap_or_else(|| idx.name.clone()),
         geometry,
         joints: joint_specs,
         por_offset_m: (
@@ -613,7 +599,7 @@ pub fn import_urdf_str(
         model,
         base_link: base,
         tip_link: tip,
-        joint_links: moving.iter().map(|j| j.child.link.clone()).collect(),
+        joint_links: moving.iter().map(|j| j.child.clone()).collect(),
         link_lengths_m,
         por_from_tip,
         chain,
