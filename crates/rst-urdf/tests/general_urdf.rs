@@ -4,7 +4,7 @@
 //! URDF's own kinematics, composed here directly from urdf-rs's parse.
 
 use approx::assert_abs_diff_eq;
-use nalgebra::{Isometry3, Translation3, Unit, UnitQuaternion, Vector3};
+use nalgebra::Vector3;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rst_kinematics::{forward_kinematics, jacobian, pose_error, ArmModel, Geometry};
@@ -14,6 +14,9 @@ use rst_urdf::{
     CONTINUOUS_STOPS_DEG,
 };
 use std::path::PathBuf;
+
+mod oracle;
+use oracle::urdf_fk;
 
 fn fixture(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -26,40 +29,6 @@ fn tip(tip: &str) -> UrdfOptions {
         tip_link: Some(tip.into()),
         ..Default::default()
     }
-}
-
-/// Pose of `tip` in `base` at `q`, straight from the URDF definition: the product of every
-/// joint's `Trans(xyz) Rz(yaw) Ry(pitch) Rx(roll)` origin and, for moving joints,
-/// `Rot(axis, q)`, from `base` down to `tip`.
-fn urdf_fk(robot: &urdf_rs::Robot, base: &str, tip: &str, q: &[f64]) -> Isometry3<f64> {
-    let mut chain = Vec::new();
-    let mut cur = tip.to_string();
-    while cur != base {
-        let j = robot
-            .joints
-            .iter()
-            .find(|j| j.child.link == cur)
-            .expect("tip is below base");
-        chain.push(j);
-        cur = j.parent.link.clone();
-    }
-    chain.reverse();
-    let mut t = Isometry3::identity();
-    let mut k = 0;
-    for j in chain {
-        let [x, y, z] = j.origin.xyz.0;
-        let [r, p, yaw] = j.origin.rpy.0;
-        t *= Isometry3::from_parts(
-            Translation3::new(x, y, z),
-            UnitQuaternion::from_euler_angles(r, p, yaw),
-        );
-        if j.joint_type != urdf_rs::JointType::Fixed {
-            let axis = Unit::new_normalize(Vector3::from(j.axis.xyz.0));
-            t *= UnitQuaternion::from_axis_angle(&axis, q[k]);
-            k += 1;
-        }
-    }
-    t
 }
 
 fn random_q(model: &ArmModel, rng: &mut ChaCha8Rng) -> Vec<f64> {

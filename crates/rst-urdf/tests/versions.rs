@@ -2,9 +2,11 @@
 //! independent parser) on the same text: `<limit>` defaults and checks (1.0 against 1.2),
 //! `quat_xyzw` origins (1.1), and faults outside the kinematics, which the import ignores.
 
-use nalgebra::{Isometry3, Translation3, Unit, UnitQuaternion, Vector3};
 use rst_kinematics::pose_error;
 use rst_urdf::{import_urdf_str, UrdfError, UrdfOptions, CONTINUOUS_STOPS_DEG};
+
+mod oracle;
+use oracle::urdf_fk;
 
 /// A two-joint arm `base -> l1 -> l2 (-> tool)`: `robot_attrs` go on `<robot>`, `limit1` is
 /// joint j1's `<limit>` element (or empty), `origin2` joint j2's `<origin>`.
@@ -47,27 +49,6 @@ fn options() -> UrdfOptions {
         default_rate_limit_deg_s: Some(DEFAULT_RATE_DEG_S),
         ..Default::default()
     }
-}
-
-/// Pose of `tool` in `base` at `q` from urdf-rs's parse: every origin as
-/// `Trans(xyz) Rz(yaw) Ry(pitch) Rx(roll)`, every moving joint `Rot(axis, q)`.
-fn urdf_rs_fk(robot: &urdf_rs::Robot, q: &[f64]) -> Isometry3<f64> {
-    let mut t = Isometry3::identity();
-    let mut k = 0;
-    for j in &robot.joints {
-        let [x, y, z] = j.origin.xyz.0;
-        let [r, p, yaw] = j.origin.rpy.0;
-        t *= Isometry3::from_parts(
-            Translation3::new(x, y, z),
-            UnitQuaternion::from_euler_angles(r, p, yaw),
-        );
-        if j.joint_type != urdf_rs::JointType::Fixed {
-            let axis = Unit::new_normalize(Vector3::from(j.axis.xyz.0));
-            t *= UnitQuaternion::from_axis_angle(&axis, q[k]);
-            k += 1;
-        }
-    }
-    t
 }
 
 #[test]
@@ -141,7 +122,10 @@ fn quat_xyzw_origins_from_urdf_1_1_match_urdf_rs() {
         );
         let robot = urdf_rs::read_from_string(&text).unwrap();
         let imp = import_urdf_str("arm.urdf", &text, &options()).unwrap();
-        let err = pose_error(&urdf_rs_fk(&robot, &q), &imp.base_from_tip(&q).unwrap());
+        let err = pose_error(
+            &urdf_fk(&robot, "base", "tool", &q),
+            &imp.base_from_tip(&q).unwrap(),
+        );
         assert!(err.norm() < 1e-12, "{version}: {err}");
         // the rotation is really there
         assert!(robot.joints[1].origin.rpy.0.iter().any(|a| a.abs() > 0.1));
@@ -151,7 +135,10 @@ fn quat_xyzw_origins_from_urdf_1_1_match_urdf_rs() {
     let robot = urdf_rs::read_from_string(&text).unwrap();
     assert_eq!(robot.joints[1].origin.rpy.0, [0.0; 3]);
     let imp = import_urdf_str("arm.urdf", &text, &options()).unwrap();
-    let err = pose_error(&urdf_rs_fk(&robot, &q), &imp.base_from_tip(&q).unwrap());
+    let err = pose_error(
+        &urdf_fk(&robot, "base", "tool", &q),
+        &imp.base_from_tip(&q).unwrap(),
+    );
     assert!(err.norm() < 1e-12, "1.0: {err}");
 }
 
