@@ -14,17 +14,6 @@ use rst_core::source::Position;
 use rst_kinematics::from_rpy;
 use std::collections::HashMap;
 
-/// Joint types URDF defines.
-const JOINT_TYPES: [&str; 7] = [
-    "revolute",
-    "continuous",
-    "prismatic",
-    "fixed",
-    "floating",
-    "planar",
-    "spherical",
-];
-
 /// Positions of one `<joint>` and of its children that errors point at.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct JointPos {
@@ -47,17 +36,19 @@ pub(crate) enum JointKind {
 }
 
 impl JointKind {
+    /// Every joint type URDF defines.
+    const ALL: [Self; 7] = [
+        Self::Revolute,
+        Self::Continuous,
+        Self::Prismatic,
+        Self::Fixed,
+        Self::Floating,
+        Self::Planar,
+        Self::Spherical,
+    ];
+
     fn parse(s: &str) -> Option<Self> {
-        Some(match s {
-            "revolute" => Self::Revolute,
-            "continuous" => Self::Continuous,
-            "prismatic" => Self::Prismatic,
-            "fixed" => Self::Fixed,
-            "floating" => Self::Floating,
-            "planar" => Self::Planar,
-            "spherical" => Self::Spherical,
-            _ => return None,
-        })
+        Self::ALL.into_iter().find(|k| k.as_str() == s)
     }
 
     /// The URDF spelling.
@@ -203,7 +194,7 @@ pub(crate) fn index(file: &str, text: &str) -> Result<XmlIndex, UrdfError> {
                         element,
                         format!(
                             "unknown joint type `{kind}` (URDF types: {})",
-                            JOINT_TYPES.join(", ")
+                            JointKind::ALL.map(JointKind::as_str).join(", ")
                         ),
                     ));
                 };
