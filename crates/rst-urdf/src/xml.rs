@@ -238,7 +238,7 @@ pub(crate) fn index(file: &str, text: &str) -> Result<XmlIndex, UrdfError> {
                     mimic: None,
                 };
                 // the first of each element counts, as in urdfdom
-                let (mut origin, mut axis, mut limit) = (false, false, false);
+                let mut origin = false;
                 for c in node.children().filter(|c| c.is_element()) {
                     let bad = |m: String| invalid(c, element.clone(), m);
                     match c.tag_name().name() {
@@ -246,15 +246,13 @@ pub(crate) fn index(file: &str, text: &str) -> Result<XmlIndex, UrdfError> {
                             origin = true;
                             joint.origin = read_origin(c, version).map_err(bad)?;
                         }
-                        "axis" if !axis => {
-                            axis = true;
+                        "axis" if jp.axis.is_none() => {
                             jp.axis = Some(pos_of(&doc, c));
                             joint.axis = floats::<3>(c, "xyz")
                                 .map_err(bad)?
                                 .ok_or_else(|| bad("<axis> has no `xyz` attribute".into()))?;
                         }
-                        "limit" if !limit => {
-                            limit = true;
+                        "limit" if jp.limit.is_none() => {
                             jp.limit = Some(pos_of(&doc, c));
                             joint.limit = read_limit(c, version).map_err(bad)?;
                         }
@@ -356,13 +354,10 @@ fn read_limit(c: roxmltree::Node<'_, '_>, version: (u32, u32)) -> Result<Limit, 
     let lower = one("lower")?;
     let upper = one("upper")?;
     let velocity = one("velocity")?;
-    let mut rest = [None; 4];
-    for (attr, v) in ["effort", "acceleration", "deceleration", "jerk"]
-        .into_iter()
-        .zip(&mut rest)
-    {
-        *v = one(attr)?;
-    }
+    let effort = one("effort")?;
+    let acceleration = one("acceleration")?;
+    let deceleration = one("deceleration")?;
+    let jerk = one("jerk")?;
     if version < (1, 2) {
         let velocity = velocity.ok_or_else(|| {
             "<limit> has no `velocity` attribute (required before URDF 1.2)".to_string()
@@ -382,11 +377,11 @@ fn read_limit(c: roxmltree::Node<'_, '_>, version: (u32, u32)) -> Result<Limit, 
         }
     }
     for (attr, v) in [
-        ("effort", rest[0]),
+        ("effort", effort),
         ("velocity", velocity),
-        ("acceleration", rest[1]),
-        ("deceleration", rest[2]),
-        ("jerk", rest[3]),
+        ("acceleration", acceleration),
+        ("deceleration", deceleration),
+        ("jerk", jerk),
     ] {
         if let Some(v) = v.filter(|v| *v < 0.0) {
             return Err(format!(
@@ -398,6 +393,6 @@ fn read_limit(c: roxmltree::Node<'_, '_>, version: (u32, u32)) -> Result<Limit, 
         lower: lower.unwrap_or(f64::NEG_INFINITY),
         upper: upper.unwrap_or(f64::INFINITY),
         velocity: velocity.unwrap_or(f64::INFINITY),
-        acceleration: rest[1].unwrap_or(f64::INFINITY),
+        acceleration: acceleration.unwrap_or(f64::INFINITY),
     })
 }
