@@ -6,10 +6,13 @@ pub mod roles;
 pub mod source;
 
 pub use messages::{
-    ArmCycle, CommandStatus, JointCommand, JointFlags, JointState, PlantOutput, Reasons,
-    ResolverDiagnostics, TaskCommand, TaskMask,
+    ArmCycle, CommandStatus, JointCommand, JointFlags, JointState, Message, PlantOutput,
+    PoseJacobian, Reasons, ResolverDiagnostics, TaskCommand, TaskMask,
 };
-pub use roles::{CommandSource, Module, ModuleError, Plant, Resolver};
+pub use roles::{
+    CommandSource, Diagnostics, Module, ModuleError, Plant, Resolver, ResolverInput,
+    StateKinematics,
+};
 
 use nalgebra::{DVector, Vector6};
 

@@ -4,7 +4,7 @@
 //! Frames and units: see `docs/conventions.md`. All quantities are SI; twists are linear first.
 
 use crate::{JointVec, Twist};
-use nalgebra::Isometry3;
+use nalgebra::{Isometry3, Matrix6xX};
 use serde::{Deserialize, Serialize};
 
 /// Which of the six task rows (`[vx, vy, vz, wx, wy, wz]`, linear first) a resolver must meet.
@@ -415,5 +415,82 @@ impl ArmCycle {
             command: TaskCommand::default(),
             joint_command: JointCommand::zeros(dof),
         }
+    }
+}
+
+/// The kinematics of one arm's joint state with the controller's model of the arm: the pose of
+/// the point of resolution and its Jacobian, both in `base` (`docs/conventions.md`). Computed
+/// once per arm per cycle by the arm's kinematics stage, from the sensed state, and read by
+/// the command source and the resolver.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PoseJacobian {
+    /// Pose of the POR in `base`.
+    pub base_from_por: Isometry3<f64>,
+    /// Jacobian of the POR in `base`, 6 x dof, linear rows first; maps `qd` \[rad/s\] to the
+    /// POR twist in `base` (the paper's Eq. 1, reordered linear first).
+    pub jac_por_in_base: Matrix6xX<f64>,
+}
+
+impl PoseJacobian {
+    /// Identity pose and a zero Jacobian for `dof` joints.
+    pub fn zeros(dof: usize) -> Self {
+        Self {
+            base_from_por: Isometry3::identity(),
+            jac_por_in_base: Matrix6xX::zeros(dof),
+        }
+    }
+
+    /// Number of joints (columns of the Jacobian).
+    pub fn dof(&self) -> usize {
+        self.jac_por_in_base.ncols()
+    }
+}
+
+/// A message that crosses a port of the executive's graph: sendable, and copyable into a
+/// buffer of the same shape without allocating (what lets a cycle run allocation-free).
+pub trait Message: Send + 'static {
+    /// Overwrite `self` with `other`, reusing `self`'s buffers (same shape required).
+    fn copy_from_msg(&mut self, other: &Self);
+}
+
+impl Message for JointState {
+    fn copy_from_msg(&mut self, other: &Self) {
+        self.copy_from(other);
+    }
+}
+
+impl Message for PlantOutput {
+    fn copy_from_msg(&mut self, other: &Self) {
+        self.copy_from(other);
+    }
+}
+
+impl Message for TaskCommand {
+    fn copy_from_msg(&mut self, other: &Self) {
+        // every field is `Copy`: a plain assignment allocates nothing
+        *self = other.clone();
+    }
+}
+
+impl Message for JointCommand {
+    fn copy_from_msg(&mut self, other: &Self) {
+        self.qd.copy_from(&other.qd);
+        let (d, o) = (&mut self.diagnostics, &other.diagnostics);
+        d.sigma_min = o.sigma_min;
+        d.condition = o.condition;
+        d.manipulability = o.manipulability;
+        d.residual = o.residual;
+        d.rate_scale = o.rate_scale;
+        d.damping = o.damping;
+        d.weights.copy_from(&o.weights);
+        d.at_stop.copy_from_slice(&o.at_stop);
+        d.reasons = o.reasons;
+    }
+}
+
+impl Message for PoseJacobian {
+    fn copy_from_msg(&mut self, other: &Self) {
+        self.base_from_por = other.base_from_por;
+        self.jac_por_in_base.copy_from(&other.jac_por_in_base);
     }
 }

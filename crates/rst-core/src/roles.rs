@@ -7,12 +7,12 @@
 //! run without allocating after start (STYLE §5). The output's buffers are sized by the caller
 //! from the arm's dof; a step never resizes them.
 //!
-//! Timing of one cycle `k` (see `docs/architecture.md`): the command source and the resolver
-//! read the sensed state *at* tick `k` (the plant's output of tick `k - 1`, or the initial state
-//! at tick 0); the plant integrates the joint command of tick `k` over `[t_k, t_k + dt]` and
+//! Timing of one cycle `k` (see `docs/architecture.md`): the kinematics stage, the command
+//! source and the resolver read the sensed state *at* tick `k` (the plant's output of tick
+//! `k - 1`, or the initial state at tick 0); the plant integrates the joint command of tick `k` over `[t_k, t_k + dt]` and
 //! outputs the state at `t_{k+1}`.
 
-use crate::{JointCommand, JointState, PlantOutput, TaskCommand, Tick};
+use crate::{JointCommand, JointState, PlantOutput, PoseJacobian, TaskCommand, Tick};
 
 /// An error a module returns from a step. Expected operating conditions (singular, saturated,
 /// at a stop) are not errors: they go into the output's diagnostics.
@@ -62,30 +62,69 @@ pub trait Module: Send {
     }
 }
 
-/// Command generation: sensed joint state -> POR twist command in `base`.
-///
-/// The source knows its arm model (given at construction) and computes the sensed POR pose
-/// from `sensed.q` itself.
-pub trait CommandSource: Module {
-    /// Compute the task command of `tick` from the sensed joint state at `tick`.
+/// Kinematics of the sensed state: sensed joint state -> POR pose and Jacobian in `base`, with
+/// the controller's model of the arm. One per arm; its output feeds the command source and the
+/// resolver of that arm (and any coordinator), so forward kinematics of the sensed state runs
+/// once per arm per cycle.
+pub trait StateKinematics: Module {
+    /// Compute the POR pose and Jacobian at `sensed.q`.
     fn step(
         &mut self,
         tick: &Tick,
         sensed: &JointState,
+        out: &mut PoseJacobian,
+    ) -> Result<(), ModuleError>;
+}
+
+/// Command generation: sensed joint state and its kinematics -> POR twist command in `base`.
+pub trait CommandSource: Module {
+    /// Compute the task command of `tick` from the sensed joint state at `tick` and its
+    /// kinematics (`kinematics.base_from_por` is the sensed POR pose).
+    fn step(
+        &mut self,
+        tick: &Tick,
+        sensed: &JointState,
+        kinematics: &PoseJacobian,
         out: &mut TaskCommand,
     ) -> Result<(), ModuleError>;
 }
 
+/// What a resolver reads in one cycle.
+#[derive(Clone, Copy, Debug)]
+pub struct ResolverInput<'a> {
+    /// The task command of the cycle.
+    pub command: &'a TaskCommand,
+    /// The sensed joint state at the cycle's tick.
+    pub sensed: &'a JointState,
+    /// POR pose and Jacobian at `sensed.q`, with the controller's model of the arm.
+    pub kinematics: &'a PoseJacobian,
+}
+
+/// Which of a resolver's per-cycle diagnostics must be exact.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Diagnostics {
+    /// Only what the resolver's own decisions need is exact (damping, reason flags); the
+    /// reported smallest singular value and condition number may be a cheap bound or estimate,
+    /// documented by each resolver. Its joint rates are the same either way.
+    #[default]
+    Cheap,
+    /// Exact extreme singular values every cycle (a recorder or another consumer reads them).
+    Exact,
+}
+
 /// Redundancy resolution: task command + sensed joint state -> joint-rate command.
 pub trait Resolver: Module {
-    /// Resolve `cmd` at the sensed state `state` into joint rates and diagnostics.
+    /// Resolve `input.command` at the sensed state into joint rates and diagnostics.
     fn step(
         &mut self,
         tick: &Tick,
-        cmd: &TaskCommand,
-        state: &JointState,
+        input: &ResolverInput<'_>,
         out: &mut JointCommand,
     ) -> Result<(), ModuleError>;
+
+    /// Which diagnostics must be exact (set before `start`; default [`Diagnostics::Cheap`]).
+    /// A resolver without a cheaper path ignores it.
+    fn set_diagnostics(&mut self, _diagnostics: Diagnostics) {}
 }
 
 /// The arm (simulated or real): joint-rate command -> joint state at the end of the period.

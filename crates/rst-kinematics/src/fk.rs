@@ -67,6 +67,7 @@ impl Kinematics {
     /// FK of every frame; with `axes`, also each joint's axis in `base` into rows 3..6 of the
     /// Jacobian.
     fn fk(&mut self, model: &ArmModel, q: &[f64], axes: bool) -> Result<(), KinematicsError> {
+        FK_CALLS.with(|c| c.set(c.get() + 1));
         model.check_q(q)?;
         let n = self.base_from_joint.len();
         if n != model.dof() {
@@ -177,6 +178,19 @@ impl Kinematics {
     pub fn jacobian(&self) -> &Matrix6xX<f64> {
         &self.jac
     }
+}
+
+thread_local! {
+    /// Forward-kinematics passes run on this thread (see [`fk_calls_on_this_thread`]).
+    static FK_CALLS: std::cell::Cell<u64> = const { std::cell::Cell::new(0) };
+}
+
+/// How many forward-kinematics passes ([`Kinematics::update`] and [`Kinematics::update_fk`])
+/// this thread has run since it started. For tests that count the kinematics of a cycle (for
+/// example with the single-threaded executive, where every module runs on one thread); a plain
+/// thread-local counter, so that counting costs the hot path a load and a store.
+pub fn fk_calls_on_this_thread() -> u64 {
+    FK_CALLS.with(std::cell::Cell::get)
 }
 
 /// `(w, x, y, z) * a`: the vector `a` rotated by the unit quaternion; for `a` on the z axis
