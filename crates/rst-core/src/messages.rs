@@ -475,16 +475,28 @@ impl Message for TaskCommand {
 impl Message for JointCommand {
     fn copy_from_msg(&mut self, other: &Self) {
         self.qd.copy_from(&other.qd);
-        let (d, o) = (&mut self.diagnostics, &other.diagnostics);
-        d.sigma_min = o.sigma_min;
-        d.condition = o.condition;
-        d.manipulability = o.manipulability;
-        d.residual = o.residual;
-        d.rate_scale = o.rate_scale;
-        d.damping = o.damping;
-        d.weights.copy_from(&o.weights);
-        d.at_stop.copy_from_slice(&o.at_stop);
-        d.reasons = o.reasons;
+        // Destructured so that a new field is a compile error here, not a silently stale copy.
+        let ResolverDiagnostics {
+            sigma_min,
+            condition,
+            manipulability,
+            residual,
+            rate_scale,
+            damping,
+            weights,
+            at_stop,
+            reasons,
+        } = &other.diagnostics;
+        let d = &mut self.diagnostics;
+        d.sigma_min = *sigma_min;
+        d.condition = *condition;
+        d.manipulability = *manipulability;
+        d.residual = *residual;
+        d.rate_scale = *rate_scale;
+        d.damping = *damping;
+        d.weights.copy_from(weights);
+        d.at_stop.copy_from_slice(at_stop);
+        d.reasons = *reasons;
     }
 }
 

@@ -9,13 +9,27 @@
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use rst_core::{
     ArmCycle, CommandSource, CommandStatus, JointCommand, JointState, JointVec, Module,
-    ModuleError, Plant, PlantOutput, Resolver, TaskCommand, Tick,
+    ModuleError, Plant, PlantOutput, PoseJacobian, Resolver, ResolverInput, StateKinematics,
+    TaskCommand, Tick,
 };
 use rst_exec::{
     ArmModules, CycleSink, ExecConfig, Executive, NullSink, RunReport, SinkError, Threads,
 };
 use std::hint::black_box;
 use std::time::Duration;
+
+struct Kin;
+impl Module for Kin {
+    fn kind(&self) -> &'static str {
+        "bench_kinematics"
+    }
+}
+impl StateKinematics for Kin {
+    fn step(&mut self, _t: &Tick, s: &JointState, out: &mut PoseJacobian) -> Result<(), ModuleError> {
+        out.base_from_por.translation.vector.x = s.q[0];
+        Ok(())
+    }
+}
 
 struct Source;
 impl Module for Source {
@@ -24,8 +38,15 @@ impl Module for Source {
     }
 }
 impl CommandSource for Source {
-    fn step(&mut self, t: &Tick, s: &JointState, out: &mut TaskCommand) -> Result<(), ModuleError> {
-        out.twist_por_in_base.fill(0.01 * t.t_s - 1e-3 * s.q[0]);
+    fn step(
+        &mut self,
+        t: &Tick,
+        _s: &JointState,
+        k: &PoseJacobian,
+        out: &mut TaskCommand,
+    ) -> Result<(), ModuleError> {
+        out.twist_por_in_base
+            .fill(0.01 * t.t_s - 1e-3 * k.base_from_por.translation.vector.x);
         out.status = CommandStatus::Cruise;
         Ok(())
     }
@@ -41,10 +62,10 @@ impl Resolver for Rate {
     fn step(
         &mut self,
         _t: &Tick,
-        c: &TaskCommand,
-        s: &JointState,
+        input: &ResolverInput<'_>,
         out: &mut JointCommand,
     ) -> Result<(), ModuleError> {
+        let (c, s) = (input.command, input.sensed);
         for i in 0..s.q.len() {
             out.qd[i] = c.twist_por_in_base[i % 6] - 0.1 * s.q[i];
         }
@@ -98,6 +119,7 @@ fn arms(n: usize) -> Vec<ArmModules> {
             ArmModules::new(
                 format!("arm{i}"),
                 7,
+                Box::new(Kin),
                 Box::new(Source),
                 Box::new(Rate),
                 Box::new(Integrator(JointVec::from_element(7, 0.1 * i as f64))),

@@ -4,7 +4,7 @@
 //! arm's dof (so the copies below, which require equal shapes, cannot panic) and the values that
 //! feed the control loop must be finite.
 
-use rst_core::{ArmCycle, JointCommand, JointState, PlantOutput, ResolverDiagnostics, TaskCommand};
+use rst_core::{ArmCycle, JointCommand, PlantOutput, PoseJacobian, TaskCommand};
 
 /// What is wrong with an output.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -75,61 +75,16 @@ pub(crate) fn plant_output(out: &PlantOutput, dof: usize) -> Result<(), Bad> {
     Ok(())
 }
 
-/// A message whose buffers can be overwritten from another of the same shape without
-/// allocating. Shapes must be equal (guaranteed by the checks above).
-pub(crate) trait Payload: Send + 'static {
-    fn copy_payload(&mut self, src: &Self);
-}
-
-impl Payload for TaskCommand {
-    fn copy_payload(&mut self, src: &Self) {
-        // All fields are fixed-size: the clone does not allocate.
-        self.clone_from(src);
-    }
-}
-
-impl Payload for JointState {
-    fn copy_payload(&mut self, src: &Self) {
-        self.copy_from(src);
-    }
-}
-
-impl Payload for PlantOutput {
-    fn copy_payload(&mut self, src: &Self) {
-        self.copy_from(src);
-    }
-}
-
-impl Payload for JointCommand {
-    fn copy_payload(&mut self, src: &Self) {
-        let JointCommand { qd, diagnostics } = src;
-        self.qd.copy_from(qd);
-        copy_diagnostics(&mut self.diagnostics, diagnostics);
-    }
-}
-
-fn copy_diagnostics(dst: &mut ResolverDiagnostics, src: &ResolverDiagnostics) {
-    // Destructured so that a new field is a compile error here, not a silently stale copy.
-    let ResolverDiagnostics {
-        sigma_min,
-        condition,
-        manipulability,
-        residual,
-        rate_scale,
-        damping,
-        weights,
-        at_stop,
-        reasons,
-    } = src;
-    dst.sigma_min = *sigma_min;
-    dst.condition = *condition;
-    dst.manipulability = *manipulability;
-    dst.residual = *residual;
-    dst.rate_scale = *rate_scale;
-    dst.damping = *damping;
-    dst.weights.copy_from(weights);
-    dst.at_stop.copy_from_slice(at_stop);
-    dst.reasons = *reasons;
+/// The kinematics stage's output: a finite POR pose and a 6 x dof finite Jacobian.
+pub(crate) fn pose_jacobian(kin: &PoseJacobian, dof: usize) -> Result<(), Bad> {
+    shape("jac_por_in_base", dof, kin.jac_por_in_base.ncols())?;
+    finite(
+        "base_from_por",
+        kin.base_from_por.translation.vector.as_slice(),
+    )?;
+    finite("base_from_por", kin.base_from_por.rotation.coords.as_slice())?;
+    finite("jac_por_in_base", kin.jac_por_in_base.as_slice())?;
+    Ok(())
 }
 
 /// Write the plant part of a cycle record (the state at tick k and its flags).
@@ -147,7 +102,7 @@ pub(crate) fn cycle_state(dst: &mut ArmCycle, state: &PlantOutput) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use rst_core::{JointFlags, JointVec, Reasons};
+    use rst_core::{JointFlags, JointVec, Message, Reasons};
 
     #[test]
     fn joint_command_copy_is_complete() {
@@ -163,7 +118,7 @@ mod tests {
         src.diagnostics.at_stop = vec![false, true, false];
         src.diagnostics.reasons = Reasons::DAMPED | Reasons::AT_STOP;
         let mut dst = JointCommand::zeros(3);
-        dst.copy_payload(&src);
+        dst.copy_from_msg(&src);
         assert_eq!(dst, src);
     }
 

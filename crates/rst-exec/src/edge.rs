@@ -12,10 +12,21 @@
 //! receive then fails with "disconnected" instead of blocking ([`Gone`]), which is how shutdown
 //! propagates without any timeout. Messages already sent are still delivered first.
 
-use crate::check::Payload;
+use crate::node::AnyMsg;
 use crossbeam_channel::{bounded, Receiver, Sender};
 use rst_core::Stamped;
 use std::time::Duration;
+
+/// A buffer that can be overwritten from another of the same shape without allocating.
+pub(crate) trait Payload: Send + 'static {
+    fn copy_payload(&mut self, src: &Self);
+}
+
+impl Payload for Box<dyn AnyMsg> {
+    fn copy_payload(&mut self, src: &Self) {
+        self.copy_from_any(src.as_ref());
+    }
+}
 
 /// Buffers per edge (see the module doc for why three).
 pub(crate) const BUFFERS_PER_EDGE: usize = 3;
@@ -37,18 +48,23 @@ pub(crate) enum RecvFail {
 pub(crate) struct Outlet<T> {
     fwd: Sender<Stamped<T>>,
     free: Receiver<T>,
+    /// Identifies the edge (the same number in its inlet).
+    pair: u64,
 }
 
 /// Receiving end of an edge.
 pub(crate) struct Inlet<T> {
-    /// Name of the edge for errors, e.g. `"command"`.
-    pub(crate) name: &'static str,
+    /// Name of the edge for errors: the input port, e.g. `"arm1/resolver.task_command"`.
+    pub(crate) name: String,
     fwd: Receiver<Stamped<T>>,
     free: Sender<T>,
+    pair: u64,
 }
 
 /// An edge with [`BUFFERS_PER_EDGE`] buffers made by `make`.
-pub(crate) fn edge<T: Payload>(name: &'static str, make: impl Fn() -> T) -> (Outlet<T>, Inlet<T>) {
+pub(crate) fn edge<T: Payload>(name: String, make: impl Fn() -> T) -> (Outlet<T>, Inlet<T>) {
+    static PAIRS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let pair = PAIRS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     let (fwd_tx, fwd_rx) = bounded(1);
     let (free_tx, free_rx) = bounded(BUFFERS_PER_EDGE);
     for _ in 0..BUFFERS_PER_EDGE {
@@ -60,16 +76,23 @@ pub(crate) fn edge<T: Payload>(name: &'static str, make: impl Fn() -> T) -> (Out
         Outlet {
             fwd: fwd_tx,
             free: free_rx,
+            pair,
         },
         Inlet {
             name,
             fwd: fwd_rx,
             free: free_tx,
+            pair,
         },
     )
 }
 
 impl<T: Payload> Outlet<T> {
+    /// True when `inlet` is the other end of this edge.
+    pub(crate) fn feeds(&self, inlet: &Inlet<T>) -> bool {
+        self.pair == inlet.pair
+    }
+
     /// Copy `value` into a free buffer and send it stamped with `tick` (blocks while the
     /// receiver has not taken the previous message).
     pub(crate) fn send(&self, tick: u64, value: &T) -> Result<(), Gone> {
@@ -221,17 +244,26 @@ impl Warmup {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::node::buffer;
     use rst_core::JointState;
+
+    fn js(n: usize) -> Box<dyn AnyMsg> {
+        buffer(JointState::zeros(n))
+    }
+
+    fn q0(b: &dyn AnyMsg) -> f64 {
+        b.as_any().downcast_ref::<JointState>().unwrap().q[0]
+    }
 
     #[test]
     fn receive_checks_the_tick() {
-        let (tx, rx) = edge("state", || JointState::zeros(2));
-        tx.send(0, &JointState::zeros(2)).unwrap();
+        let (tx, rx) = edge("state".into(), || js(2));
+        tx.send(0, &js(2)).unwrap();
         assert!(rx.recv(0).is_ok());
-        tx.send(5, &JointState::zeros(2)).unwrap();
+        tx.send(5, &js(2)).unwrap();
         assert_eq!(
-            rx.recv(1),
-            Err(RecvFail::Tick {
+            rx.recv(1).err(),
+            Some(RecvFail::Tick {
                 expected: 1,
                 got: 5
             })
@@ -240,38 +272,38 @@ mod tests {
 
     #[test]
     fn buffers_circulate_and_values_arrive() {
-        let (tx, rx) = edge("state", || JointState::zeros(2));
+        let (tx, rx) = edge("state".into(), || js(2));
         for k in 0..10u64 {
             let mut s = JointState::zeros(2);
             s.q[0] = k as f64;
-            tx.send(k, &s).unwrap();
+            tx.send(k, &buffer(s)).unwrap();
             let got = rx.recv(k).unwrap();
-            assert_eq!(got.q[0], k as f64);
+            assert_eq!(q0(got.as_ref()), k as f64);
             rx.release(got);
         }
     }
 
     #[test]
     fn dropping_a_peer_releases_the_other_side() {
-        let (tx, rx) = edge("state", || JointState::zeros(1));
+        let (tx, rx) = edge("state".into(), || js(1));
         drop(rx);
-        assert_eq!(tx.send(0, &JointState::zeros(1)), Err(Gone));
-        let (tx, rx) = edge("state", || JointState::zeros(1));
+        assert_eq!(tx.send(0, &js(1)), Err(Gone));
+        let (tx, rx) = edge("state".into(), || js(1));
         drop(tx);
-        assert_eq!(rx.recv(0), Err(RecvFail::Gone));
+        assert_eq!(rx.recv(0).err(), Some(RecvFail::Gone));
         // a message sent before the drop is still delivered
-        let (tx, rx) = edge("state", || JointState::zeros(1));
-        tx.send(0, &JointState::zeros(1)).unwrap();
+        let (tx, rx) = edge("state".into(), || js(1));
+        tx.send(0, &js(1)).unwrap();
         drop(tx);
         assert!(rx.recv(0).is_ok());
-        assert_eq!(rx.recv(1), Err(RecvFail::Gone));
+        assert_eq!(rx.recv(1).err(), Some(RecvFail::Gone));
     }
 
     #[test]
     fn warm_up_leaves_edges_empty_with_all_buffers_free() {
         for probe in [None, Some(probe_ticking as fn() -> u64)] {
             let w = Warmup { probe };
-            let (tx, rx) = edge("state", || JointState::zeros(1));
+            let (tx, rx) = edge("state".into(), || js(1));
             w.edge(&tx, &rx);
             assert!(rx.fwd.is_empty());
             assert_eq!(tx.free.len(), BUFFERS_PER_EDGE);

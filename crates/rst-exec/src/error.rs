@@ -77,6 +77,9 @@ pub enum ExecError {
         /// What is wrong with it.
         reason: String,
     },
+    /// The graph of nodes is not valid (checked before tick 0).
+    #[error("invalid graph: {0}")]
+    Graph(#[from] crate::graph::GraphError),
     /// A module returned an error (from `start`, `initial`, `step` or `stop`).
     #[error("{id} failed at tick {tick}: {source}")]
     Module {
@@ -159,8 +162,8 @@ pub enum ExecError {
     TickMismatch {
         /// The receiving stage.
         id: String,
-        /// The input edge, e.g. `command`.
-        edge: &'static str,
+        /// The input edge, e.g. `arm1/resolver.task_command`.
+        edge: String,
         /// The tick the stage expected.
         expected: u64,
         /// The tick of the message.
@@ -188,7 +191,7 @@ impl ExecError {
             | Self::Cancelled { tick }
             | Self::Overrun { tick, .. } => Some(*tick),
             Self::TickMismatch { expected, .. } => Some(*expected),
-            Self::Config { .. } | Self::Internal { .. } => None,
+            Self::Config { .. } | Self::Graph(_) | Self::Internal { .. } => None,
         }
     }
 }

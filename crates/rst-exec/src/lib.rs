@@ -1,19 +1,30 @@
 #![doc = include_str!("../README.md")]
 #![warn(missing_docs)]
 
+mod arm;
 mod check;
 mod config;
+mod driver;
 mod edge;
 mod error;
-mod exec;
+mod executive;
+pub mod graph;
+pub mod node;
+mod pacer;
 mod report;
 mod single;
 mod sink;
 mod threaded;
 
+pub use arm::{
+    ArmModules, CommandNode, KinematicsNode, PlantNode, ResolverNode, JOINT_COMMAND, KINEMATICS,
+    STATE, TASK_COMMAND,
+};
 pub use config::{ExecConfig, OverrunPolicy, Pacing, Threads};
 pub use error::{ExecError, SinkError, SinkPhase};
-pub use exec::{ArmModules, Executive, RunOutcome};
+pub use executive::{Executive, RunOutcome};
+pub use graph::{ArmTap, Graph, GraphBuilder, GraphError, NodeInfo, PortRef};
+pub use node::{AnyMsg, BadOutput, Inputs, MsgType, Node, Outputs, PortDecl, Ports};
 pub use report::{
     ArmReport, DurationStats, EndReason, ModuleTiming, Role, RunReport, StageAllocations,
     TimingReport,

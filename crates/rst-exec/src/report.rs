@@ -13,24 +13,31 @@ use std::time::Duration;
 /// The role of a module in an arm.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Role {
+    /// A `StateKinematics`: the POR pose and Jacobian of the sensed state.
+    Kinematics,
     /// A `CommandSource` (MCAP topics `/<arm>/command/...`).
     Command,
     /// A `Resolver`.
     Resolver,
     /// A `Plant`.
     Plant,
+    /// A node of another kind (for example a coordinator of several arms).
+    Node,
 }
 
 impl Role {
-    /// The three roles in cycle order.
+    /// The three swappable modules of an arm, in cycle order (the kinematics stage is not
+    /// chosen by the scenario).
     pub const ALL: [Role; 3] = [Role::Command, Role::Resolver, Role::Plant];
 
     /// Stable lowercase name, as in module ids `"<arm>/<role>"`.
     pub fn as_str(&self) -> &'static str {
         match self {
+            Self::Kinematics => "kinematics",
             Self::Command => "command",
             Self::Resolver => "resolver",
             Self::Plant => "plant",
+            Self::Node => "node",
         }
     }
 }

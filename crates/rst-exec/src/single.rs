@@ -1,38 +1,51 @@
-//! `Threads::Single`: every module and the sink on the calling thread.
+//! `Threads::Single`: every node and the sink on the calling thread.
 //!
-//! The order within tick `k` is fixed: for each arm in order, the command source, the resolver
-//! and the plant; then the sink with every arm's cycle. Each module writes into one persistent
-//! output, exactly as in `Threads::PerStage` (where each stage owns its output and sends copies),
-//! so both drivers give bit-identical results. The command source and the resolver write
-//! straight into the cycle record handed to the sink; the plant's state at `k` is copied into it
-//! before the plant overwrites it with the state at `k + 1`.
+//! Within tick `k` the nodes step in the graph's execution order (every same-tick producer
+//! before its consumers), then the sink gets every arm's cycle. Each node writes into one
+//! persistent set of output buffers, exactly as in `Threads::PerStage` (where each node's
+//! thread owns its outputs and sends copies), so both drivers give bit-identical results. A
+//! feedback edge reads a second buffer, the producer's output of the previous tick, which is
+//! copied from the current one after the sink took the tick (or holds the initial value at
+//! tick 0).
 
 use crate::check;
-use crate::exec::{
+use crate::driver::{
     bad_output, driver_failure, guarded, module_failure, sink_failure, AllocWindow, Lap,
-    LoopContext, LoopResult, Pacer, StatusTrack,
+    LoopContext, LoopResult, StatusTrack,
 };
-use crate::report::{Histogram, ModuleTiming, Role};
-use crate::{ArmModules, CycleSink, ExecError, SinkPhase, TimingReport};
-use rst_core::{ArmCycle, PlantOutput, Tick};
+use crate::executive::InitialValues;
+use crate::graph::Graph;
+use crate::node::{AnyMsg, Inputs, Outputs};
+use crate::pacer::Pacer;
+use crate::report::{Histogram, ModuleTiming};
+use crate::{CycleSink, ExecError, SinkPhase, TimingReport};
+use rst_core::{ArmCycle, JointCommand, Message, PlantOutput, TaskCommand, Tick};
 
 /// Run the tick loop on the calling thread.
 pub(crate) fn run<'s>(
     ctx: &LoopContext<'_>,
-    arms: &mut [ArmModules],
-    mut states: Vec<PlantOutput>,
+    graph: &mut Graph,
+    mut current: InitialValues,
     mut sink: Option<&mut (dyn CycleSink + 's)>,
 ) -> LoopResult {
     let config = ctx.config;
     let dt_s = config.dt_s();
-    let n = arms.len();
     let recording = sink.is_some();
-    let mut cycles: Vec<ArmCycle> = arms.iter().map(|a| ArmCycle::zeros(a.dof)).collect();
-    let mut hists: Vec<[Histogram; 3]> = (0..n)
-        .map(|_| [Histogram::new(), Histogram::new(), Histogram::new()])
+    // the previous tick's values of the outputs that keep them (feedback edges, state taps)
+    let mut previous: Vec<Vec<Option<Box<dyn AnyMsg>>>> = current
+        .iter()
+        .zip(&graph.nodes)
+        .map(|(outs, n)| {
+            outs.iter()
+                .zip(&n.outputs)
+                .map(|(b, port)| port.keeps_previous.then(|| b.clone_box()))
+                .collect()
+        })
         .collect();
+    let mut cycles: Vec<ArmCycle> = graph.arms.iter().map(|a| ArmCycle::zeros(a.tap.dof)).collect();
+    let mut hists: Vec<Histogram> = graph.nodes.iter().map(|_| Histogram::new()).collect();
     let mut sink_hist = Histogram::new();
-    let mut tracks = vec![StatusTrack::new(); n];
+    let mut tracks = vec![StatusTrack::new(); graph.arms.len()];
     let mut pacer = Pacer::new(config);
     let mut allocs = AllocWindow::new(config.alloc_probe);
     let mut failures = Vec::new();
@@ -47,58 +60,44 @@ pub(crate) fn run<'s>(
         let release = pacer.begin(k);
         let timed = pacer.timed(k);
         let tick = Tick::new(k, dt_s);
-        for (a, ((arm, state), cycle)) in arms
-            .iter_mut()
-            .zip(states.iter_mut())
-            .zip(cycles.iter_mut())
-            .enumerate()
-        {
-            let hist = &mut hists[a];
-            if recording {
-                check::cycle_state(cycle, state);
+        if recording {
+            for (cycle, arm) in cycles.iter_mut().zip(&graph.arms) {
+                let (n, p) = arm.state;
+                let state = previous[n][p]
+                    .as_deref()
+                    .expect("a state tap keeps its previous value");
+                check::cycle_state(cycle, downcast::<PlantOutput>(state));
             }
-            let mut lap = Lap::start(timed);
-            let r = guarded(|| arm.source.step(&tick, &state.sensed, &mut cycle.command));
-            lap.lap(&mut hist[Role::Command as usize]);
-            if let Err(f) = r {
-                failures.push(module_failure(&arm.id, a, Role::Command, k, f));
-                break 'ticks;
-            }
-            if let Err(bad) = check::task_command(&cycle.command) {
-                failures.push(bad_output(&arm.id, a, Role::Command, k, bad));
-                break 'ticks;
-            }
+        }
+        let mut lap = Lap::start(timed);
+        for (i, node) in graph.nodes.iter_mut().enumerate() {
+            let (before, rest) = current.split_at_mut(i);
+            let inputs = Inputs::graph(&node.inputs, before, &previous);
+            let mut outputs = Outputs::new(&mut rest[0]);
             // The next call's clock starts at the previous one's end (the cheap output check
-            // counts to the next module): one clock read per call.
-            let r = guarded(|| {
-                arm.resolver.step(
-                    &tick,
-                    &cycle.command,
-                    &state.sensed,
-                    &mut cycle.joint_command,
-                )
-            });
-            lap.lap(&mut hist[Role::Resolver as usize]);
+            // counts to the next node): one clock read per call.
+            let r = guarded(|| node.node.step(&tick, &inputs, &mut outputs));
+            lap.lap(&mut hists[i]);
             if let Err(f) = r {
-                failures.push(module_failure(&arm.id, a, Role::Resolver, k, f));
+                failures.push(module_failure(&node.info.id, node.rank, k, f));
                 break 'ticks;
             }
-            if let Err(bad) = check::joint_command(&cycle.joint_command, arm.dof) {
-                failures.push(bad_output(&arm.id, a, Role::Resolver, k, bad));
-                break 'ticks;
-            }
-            let r = guarded(|| arm.plant.step(&tick, &cycle.joint_command, state));
-            lap.lap(&mut hist[Role::Plant as usize]);
-            if let Err(f) = r {
-                failures.push(module_failure(&arm.id, a, Role::Plant, k, f));
-                break 'ticks;
-            }
-            if let Err(bad) = check::plant_output(state, arm.dof) {
-                failures.push(bad_output(&arm.id, a, Role::Plant, k, bad));
+            if let Err(bad) = node.node.check(&outputs) {
+                failures.push(bad_output(&node.info.id, node.rank, k, bad.0));
                 break 'ticks;
             }
         }
         if let Some(sink) = sink.as_mut() {
+            for (cycle, arm) in cycles.iter_mut().zip(&graph.arms) {
+                let (n, p) = arm.command;
+                cycle
+                    .command
+                    .copy_from_msg(downcast::<TaskCommand>(current[n][p].as_ref()));
+                let (n, p) = arm.joint_command;
+                cycle
+                    .joint_command
+                    .copy_from_msg(downcast::<JointCommand>(current[n][p].as_ref()));
+            }
             let mut lap = Lap::start(timed);
             let r = guarded(|| sink.cycle(&tick, &cycles));
             lap.lap(&mut sink_hist);
@@ -107,8 +106,17 @@ pub(crate) fn run<'s>(
                 break;
             }
         }
-        for (track, cycle) in tracks.iter_mut().zip(&cycles) {
-            track.push(k, cycle.command.status);
+        for (track, arm) in tracks.iter_mut().zip(&graph.arms) {
+            let (n, p) = arm.command;
+            track.push(k, downcast::<TaskCommand>(current[n][p].as_ref()).status);
+        }
+        // The outputs of tick k become the previous values of tick k + 1.
+        for (prev, cur) in previous.iter_mut().zip(&current) {
+            for (p, c) in prev.iter_mut().zip(cur) {
+                if let Some(p) = p {
+                    p.copy_from_any(c.as_ref());
+                }
+            }
         }
         completed = k + 1;
         ctx.progress(completed);
@@ -126,27 +134,39 @@ pub(crate) fn run<'s>(
     pacer.finish();
     let mut timing = TimingReport::default();
     pacer.fill(&mut timing, completed);
-    for (arm, hist) in arms.iter().zip(&hists) {
-        let kinds = arm.kinds();
-        for role in Role::ALL {
-            timing.modules.push(ModuleTiming {
-                arm: arm.id.clone(),
-                role,
-                kind: kinds[role as usize],
-                step: hist[role as usize].stats(),
-            });
-        }
+    for (node, hist) in graph.nodes.iter().zip(&hists) {
+        timing.modules.push(ModuleTiming {
+            arm: node.info.arm.clone(),
+            role: node.info.role,
+            kind: node.node.kind(),
+            step: hist.stats(),
+        });
     }
     if recording {
         timing.sink = Some(sink_hist.stats());
     }
+    let final_states = graph
+        .arms
+        .iter()
+        .map(|arm| {
+            let (n, p) = arm.state;
+            Some(downcast::<PlantOutput>(current[n][p].as_ref()).clone())
+        })
+        .collect();
     LoopResult {
         failures,
         completed,
         all_terminal,
         tracks,
-        final_states: states.into_iter().map(Some).collect(),
+        final_states,
         timing,
         allocations: allocs.report("driver".into()).into_iter().collect(),
     }
+}
+
+/// A tapped buffer as its message type (checked when the graph was built).
+pub(crate) fn downcast<T: Message>(b: &dyn AnyMsg) -> &T {
+    b.as_any()
+        .downcast_ref::<T>()
+        .expect("tap types are checked when the graph is built")
 }

@@ -1,49 +1,52 @@
-//! `Threads::PerStage`: one thread per module instance and one for the sink; the tick loop
-//! (driver) on the calling thread.
+//! `Threads::PerStage`: one thread per node and one for the sink; the tick loop (driver) on the
+//! calling thread.
 //!
-//! Wiring of arm `i` (every arrow a `bounded(1)` channel with blocking send and receive; the
-//! data edges also have a return channel for their buffers, see `edge`):
+//! Every edge of the graph is a `bounded(1)` channel of tick-stamped buffers with blocking send
+//! and receive, and a return channel for its buffers (see `edge`). A node's thread, per tick
+//! `k`: receives the tick from the driver, then every input (each checked to carry tick `k`),
+//! steps, checks its outputs, and sends each output to its consumers: stamped `k` on a
+//! same-tick edge, `k + 1` on a feedback edge (whose consumer reads it at the next tick; before
+//! tick 0 the node sends its initial value stamped 0 there). Then it tells the driver it is
+//! done. Control edges are sent before the sink's and the driver's copies, so a failure of the
+//! sink never keeps a node from a tick it was released for.
 //!
-//! ```text
-//! driver --tick k--> command --command k--> resolver --joint_command k--> plant
-//!   ^                  ^  |                    ^                           |  |
-//!   |                  |  +--status k--> driver|                           |  +--done k--> driver
-//!   |                  +------------ sensed k+1 (feedback) ----------------+
-//!   |                                          +------ sensed k+1 ---------+
-//! sink <-- command k, joint_command k, state k+1 (from the three stages, when recording)
-//! ```
+//! The driver releases tick `k` to every node, reads every arm's task command of `k` (for the
+//! stop rule) and waits until every node is done with `k` before it decides to release
+//! `k + 1`: nodes run in parallel where the graph allows and in lockstep. The sink runs behind
+//! the nodes by at most a tick (back-pressure through its bounded inputs); it records cycle `k`
+//! once every arm's state at `k + 1` arrived, so that every step of tick `k` succeeded, as in
+//! the single-threaded driver.
 //!
-//! The plant sends its `initial()` output as the feedback of tick 0. The driver releases tick
-//! `k` to every arm, then waits for every arm's status and completion of tick `k` before it
-//! decides to release `k + 1`: arms run in parallel and in lockstep. The sink runs behind the
-//! modules by at most a tick (back-pressure through its bounded inputs).
-//!
-//! Shutdown: a stage that ends, normally or with a failure, returns and so drops its channel
-//! ends. Every peer blocked on one of them is released with "disconnected" and ends too (after
-//! receiving what was already sent), so the run always winds down without timeouts. The driver
-//! ends the run by dropping its tick senders. Each stage sends to the control path before the
-//! sink, so a failure in the sink never keeps a module from running a tick it was released for.
+//! Shutdown: a thread that ends, normally or with a failure, drops its channel ends. Every peer
+//! blocked on one of them is released with "disconnected" and ends too (after receiving what
+//! was already sent), so the run always winds down without timeouts. The driver ends the run by
+//! dropping its tick senders.
 
-use crate::check::{self, Payload};
+use crate::check;
+use crate::driver::{
+    bad_output, driver_failure, guarded, module_failure, sink_failure, AllocWindow, Failure, Lap,
+    LoopContext, LoopResult, StatusTrack, SINK_RANK,
+};
 use crate::edge::{edge, recv_signal, signal, Inlet, Outlet, RecvFail, Warmup};
-use crate::exec::{
-    bad_output, driver_failure, guarded, module_failure, module_id, module_rank, sink_failure,
-    AllocWindow, Failure, Lap, LoopContext, LoopResult, Pacer, StatusTrack,
-};
-use crate::report::{Histogram, ModuleTiming, Role, StageAllocations};
-use crate::{ArmModules, CycleSink, ExecError, SinkPhase, TimingReport};
+use crate::executive::InitialValues;
+use crate::graph::{Graph, GraphNode};
+use crate::node::{AnyMsg, Inputs, Outputs};
+use crate::pacer::Pacer;
+use crate::report::{Histogram, ModuleTiming, StageAllocations};
+use crate::single::downcast;
+use crate::{CycleSink, ExecError, SinkPhase, TimingReport};
 use crossbeam_channel::{Receiver, Sender};
-use rst_core::{
-    ArmCycle, CommandSource, CommandStatus, JointCommand, JointState, Plant, PlantOutput, Resolver,
-    Stamped, TaskCommand, Tick,
-};
+use rst_core::{ArmCycle, JointCommand, Message, PlantOutput, Stamped, TaskCommand, Tick};
 
-/// What a stage hands back when it ends.
+type Buf = Box<dyn AnyMsg>;
+
+/// What a thread hands back when it ends.
 struct StageExit {
     failure: Option<Failure>,
     hist: Histogram,
     allocs: Option<StageAllocations>,
-    final_state: Option<PlantOutput>,
+    /// A node's output buffers after its last step.
+    outputs: Vec<Buf>,
 }
 
 impl StageExit {
@@ -52,24 +55,170 @@ impl StageExit {
             failure: None,
             hist: Histogram::new(),
             allocs: None,
-            final_state: None,
+            outputs: Vec::new(),
         }
     }
 }
 
-fn mismatch(
-    arm: &str,
-    a: usize,
-    role: Role,
-    edge: &'static str,
-    expected: u64,
-    got: u64,
-) -> Failure {
+/// One consumer of an output: the edge and whether it is a feedback edge.
+struct Send1 {
+    outlet: Outlet<Buf>,
+    delayed: bool,
+}
+
+struct NodeWires {
+    tick_rx: Receiver<Stamped<Tick>>,
+    inputs: Vec<Inlet<Buf>>,
+    /// Per output port: control consumers, then the sink's and the driver's copies.
+    outputs: Vec<Vec<Send1>>,
+    done_tx: Sender<Stamped<()>>,
+}
+
+struct DriverWires {
+    tick_txs: Vec<Sender<Stamped<Tick>>>,
+    done_rxs: Vec<Receiver<Stamped<()>>>,
+    /// Per arm: its task command of every tick.
+    commands: Vec<Inlet<Buf>>,
+}
+
+struct SinkInputs {
+    state: Inlet<Buf>,
+    command: Inlet<Buf>,
+    joint_command: Inlet<Buf>,
+}
+
+/// Build every channel of the run.
+fn wire(
+    graph: &Graph,
+    initial: &InitialValues,
+    recording: bool,
+) -> (Vec<NodeWires>, DriverWires, Vec<SinkInputs>) {
+    let n = graph.nodes.len();
+    let mut nodes: Vec<NodeWires> = Vec::with_capacity(n);
+    let mut tick_txs = Vec::with_capacity(n);
+    let mut done_rxs = Vec::with_capacity(n);
+    for node in &graph.nodes {
+        let (tick_tx, tick_rx) = signal();
+        let (done_tx, done_rx) = signal();
+        tick_txs.push(tick_tx);
+        done_rxs.push(done_rx);
+        nodes.push(NodeWires {
+            tick_rx,
+            inputs: Vec::with_capacity(node.inputs.len()),
+            outputs: (0..node.outputs.len()).map(|_| Vec::new()).collect(),
+            done_tx,
+        });
+    }
+    // one channel per edge; inputs are filled in port order
+    let mut inlets: Vec<Vec<Option<Inlet<Buf>>>> = graph
+        .nodes
+        .iter()
+        .map(|g| (0..g.inputs.len()).map(|_| None).collect())
+        .collect();
+    for (i, g) in graph.nodes.iter().enumerate() {
+        for (p, port) in g.outputs.iter().enumerate() {
+            for &(cn, cp, delayed) in &port.consumers {
+                let name = format!(
+                    "{}.{}",
+                    graph.nodes[cn].info.id, graph.nodes[cn].ports.inputs[cp].name
+                );
+                let proto = &initial[i][p];
+                let (outlet, inlet) = edge(name, || proto.clone_box());
+                nodes[i].outputs[p].push(Send1 { outlet, delayed });
+                inlets[cn][cp] = Some(inlet);
+            }
+        }
+    }
+    for (w, list) in nodes.iter_mut().zip(inlets) {
+        w.inputs = list
+            .into_iter()
+            .map(|i| i.expect("every input is connected (checked when the graph is built)"))
+            .collect();
+    }
+    let mut tap = |(n, p): (usize, usize), name: String, delayed: bool| {
+        let proto = &initial[n][p];
+        let (outlet, inlet) = edge(name, || proto.clone_box());
+        nodes[n].outputs[p].push(Send1 { outlet, delayed });
+        inlet
+    };
+    let mut sink = Vec::new();
+    if recording {
+        for arm in &graph.arms {
+            let id = &arm.tap.id;
+            sink.push(SinkInputs {
+                state: tap(arm.state, format!("sink.{id}/state"), true),
+                command: tap(arm.command, format!("sink.{id}/command"), false),
+                joint_command: tap(arm.joint_command, format!("sink.{id}/joint_command"), false),
+            });
+        }
+    }
+    let commands = graph
+        .arms
+        .iter()
+        .map(|arm| tap(arm.command, format!("driver.{}/command", arm.tap.id), false))
+        .collect();
+    (
+        nodes,
+        DriverWires {
+            tick_txs,
+            done_rxs,
+            commands,
+        },
+        sink,
+    )
+}
+
+/// Warm the tick and done signals of every node in parallel (see `edge::Warmup`), and the
+/// calling thread.
+fn warm(nodes: &[NodeWires], driver: &DriverWires, dt_s: f64, wu: Warmup) {
+    std::thread::scope(|s| {
+        for (w, (tick_tx, done_rx)) in nodes
+            .iter()
+            .zip(driver.tick_txs.iter().zip(&driver.done_rxs))
+        {
+            // Each warm-up thread first makes its own wait context, so that an attempt's
+            // allocation is the channel's registration, not the context's (on a loaded machine
+            // an attempt can time out before it registers).
+            s.spawn(move || {
+                wu.thread();
+                wu.channel(tick_tx, &w.tick_rx, || Stamped {
+                    tick: 0,
+                    payload: Tick::new(0, dt_s),
+                })
+            });
+            s.spawn(move || {
+                wu.thread();
+                wu.channel(&w.done_tx, done_rx, || Stamped {
+                    tick: 0,
+                    payload: (),
+                })
+            });
+        }
+        wu.thread();
+    });
+}
+
+/// Receive input `i` of a node or leave the stage loop.
+fn recv_input(inlet: &Inlet<Buf>, k: u64, id: &str, rank: u64) -> Result<Buf, Option<Failure>> {
+    match inlet.recv(k) {
+        Ok(v) => Ok(v),
+        Err(RecvFail::Gone) => Err(None),
+        Err(RecvFail::Tick { expected, got }) => Err(Some(mismatch(
+            id,
+            rank,
+            inlet.name.clone(),
+            expected,
+            got,
+        ))),
+    }
+}
+
+fn mismatch(id: &str, rank: u64, edge: String, expected: u64, got: u64) -> Failure {
     Failure {
         tick: expected,
-        rank: module_rank(a, role),
+        rank,
         error: ExecError::TickMismatch {
-            id: module_id(arm, role),
+            id: id.to_owned(),
             edge,
             expected,
             got,
@@ -77,347 +226,86 @@ fn mismatch(
     }
 }
 
-/// Receive from an inlet or leave the stage loop: on "disconnected" quietly, on a wrong tick
-/// with a failure.
-macro_rules! recv_or_end {
-    ($exit:ident, $inlet:expr, $k:expr, $arm:expr, $a:expr, $role:expr) => {
-        match $inlet.recv($k) {
-            Ok(v) => v,
-            Err(RecvFail::Gone) => break,
-            Err(RecvFail::Tick { expected, got }) => {
-                $exit.failure = Some(mismatch($arm, $a, $role, $inlet.name, expected, got));
-                break;
+fn send_all(outputs: &[Vec<Send1>], values: &[Buf], k: u64) -> bool {
+    for (port, value) in outputs.iter().zip(values) {
+        for s in port {
+            let stamp = if s.delayed { k + 1 } else { k };
+            if s.outlet.send(stamp, value).is_err() {
+                return false;
             }
         }
-    };
+    }
+    true
 }
 
-/// What every module stage knows about its place in the run.
-#[derive(Clone, Copy)]
-struct StageCtx<'a> {
-    arm: &'a str,
-    /// Index of the arm.
-    a: usize,
-    dof: usize,
+fn node_stage(
+    g: &mut GraphNode,
+    mut outs: Vec<Buf>,
+    w: NodeWires,
     dt_s: f64,
     probe: Option<fn() -> u64>,
     stride: u64,
-}
-
-struct SourceWires {
-    tick_rx: Receiver<Stamped<Tick>>,
-    sensed: Inlet<JointState>,
-    to_resolver: Outlet<TaskCommand>,
-    to_sink: Option<Outlet<TaskCommand>>,
-    status_tx: Sender<Stamped<CommandStatus>>,
-}
-
-struct ResolverWires {
-    command: Inlet<TaskCommand>,
-    sensed: Inlet<JointState>,
-    to_plant: Outlet<JointCommand>,
-    to_sink: Option<Outlet<JointCommand>>,
-}
-
-struct PlantWires {
-    joint_command: Inlet<JointCommand>,
-    to_source: Outlet<JointState>,
-    to_resolver: Outlet<JointState>,
-    to_sink: Option<Outlet<PlantOutput>>,
-    done_tx: Sender<Stamped<()>>,
-}
-
-struct SinkInputs {
-    state: Inlet<PlantOutput>,
-    command: Inlet<TaskCommand>,
-    joint_command: Inlet<JointCommand>,
-}
-
-struct DriverWires {
-    tick_tx: Sender<Stamped<Tick>>,
-    status_rx: Receiver<Stamped<CommandStatus>>,
-    done_rx: Receiver<Stamped<()>>,
-}
-
-struct ArmWires {
-    source: SourceWires,
-    resolver: ResolverWires,
-    plant: PlantWires,
-    driver: DriverWires,
-    sink: Option<SinkInputs>,
-}
-
-fn wire(dof: usize, recording: bool) -> ArmWires {
-    let (tick_tx, tick_rx) = signal();
-    let (status_tx, status_rx) = signal();
-    let (done_tx, done_rx) = signal();
-    let (src_fb_out, src_fb_in) = edge("sensed", || JointState::zeros(dof));
-    let (res_fb_out, res_fb_in) = edge("sensed", || JointState::zeros(dof));
-    let (cmd_out, cmd_in) = edge("command", TaskCommand::default);
-    let (jcmd_out, jcmd_in) = edge("joint_command", || JointCommand::zeros(dof));
-    let (rec, sink) = if recording {
-        let (c_out, c_in) = edge("command", TaskCommand::default);
-        let (j_out, j_in) = edge("joint_command", || JointCommand::zeros(dof));
-        let (s_out, s_in) = edge("state", || {
-            PlantOutput::at_rest(&rst_core::JointVec::zeros(dof))
-        });
-        (
-            (Some(c_out), Some(j_out), Some(s_out)),
-            Some(SinkInputs {
-                state: s_in,
-                command: c_in,
-                joint_command: j_in,
-            }),
-        )
-    } else {
-        ((None, None, None), None)
-    };
-    ArmWires {
-        source: SourceWires {
-            tick_rx,
-            sensed: src_fb_in,
-            to_resolver: cmd_out,
-            to_sink: rec.0,
-            status_tx,
-        },
-        resolver: ResolverWires {
-            command: cmd_in,
-            sensed: res_fb_in,
-            to_plant: jcmd_out,
-            to_sink: rec.1,
-        },
-        plant: PlantWires {
-            joint_command: jcmd_in,
-            to_source: src_fb_out,
-            to_resolver: res_fb_out,
-            to_sink: rec.2,
-            done_tx,
-        },
-        driver: DriverWires {
-            tick_tx,
-            status_rx,
-            done_rx,
-        },
-        sink,
-    }
-}
-
-/// Warm every channel of the run in parallel (see `edge::Warmup`), and the calling thread.
-fn warm(wires: &[ArmWires], dt_s: f64, wu: Warmup) {
-    std::thread::scope(|s| {
-        for w in wires {
-            s.spawn(move || {
-                wu.channel(&w.driver.tick_tx, &w.source.tick_rx, || Stamped {
-                    tick: 0,
-                    payload: Tick::new(0, dt_s),
-                })
-            });
-            s.spawn(move || {
-                wu.channel(&w.source.status_tx, &w.driver.status_rx, || Stamped {
-                    tick: 0,
-                    payload: CommandStatus::Idle,
-                })
-            });
-            s.spawn(move || {
-                wu.channel(&w.plant.done_tx, &w.driver.done_rx, || Stamped {
-                    tick: 0,
-                    payload: (),
-                })
-            });
-            s.spawn(move || wu.edge(&w.plant.to_source, &w.source.sensed));
-            s.spawn(move || wu.edge(&w.plant.to_resolver, &w.resolver.sensed));
-            s.spawn(move || wu.edge(&w.source.to_resolver, &w.resolver.command));
-            s.spawn(move || wu.edge(&w.resolver.to_plant, &w.plant.joint_command));
-            if let Some(inputs) = &w.sink {
-                if let Some(o) = &w.source.to_sink {
-                    s.spawn(move || wu.edge(o, &inputs.command));
-                }
-                if let Some(o) = &w.resolver.to_sink {
-                    s.spawn(move || wu.edge(o, &inputs.joint_command));
-                }
-                if let Some(o) = &w.plant.to_sink {
-                    s.spawn(move || wu.edge(o, &inputs.state));
-                }
-            }
-        }
-        wu.thread();
-    });
-}
-
-fn source_stage(cx: StageCtx<'_>, module: &mut dyn CommandSource, w: SourceWires) -> StageExit {
-    let StageCtx {
-        arm,
-        a,
-        probe,
-        stride,
-        ..
-    } = cx;
+) -> StageExit {
     Warmup { probe }.thread();
-    let role = Role::Command;
+    let (id, rank) = (g.info.id.clone(), g.rank);
     let mut exit = StageExit::new();
     let mut allocs = AllocWindow::new(probe);
-    let mut out = TaskCommand::default();
+    let mut received: Vec<Buf> = Vec::with_capacity(w.inputs.len());
+    // Seed the feedback edges (and the sink's state tap) with the initial values (tick 0).
+    let mut seeded = true;
+    for (port, value) in w.outputs.iter().zip(&outs) {
+        for s in port.iter().filter(|s| s.delayed) {
+            seeded &= s.outlet.send(0, value).is_ok();
+        }
+    }
     let mut k = 0u64;
-    loop {
+    'run: while seeded {
         let tick = match recv_signal(&w.tick_rx, k) {
             Ok(t) => t,
             Err(RecvFail::Gone) => break,
             Err(RecvFail::Tick { expected, got }) => {
-                exit.failure = Some(mismatch(arm, a, role, "tick", expected, got));
+                exit.failure = Some(mismatch(&id, rank, "tick".into(), expected, got));
                 break;
             }
         };
-        let sensed = recv_or_end!(exit, w.sensed, k, arm, a, role);
+        debug_assert_eq!(tick.dt_s, dt_s);
+        for inlet in &w.inputs {
+            match recv_input(inlet, k, &id, rank) {
+                Ok(b) => received.push(b),
+                Err(f) => {
+                    exit.failure = f;
+                    break 'run;
+                }
+            }
+        }
+        let inputs = Inputs::received(&received);
+        let mut outputs = Outputs::new(&mut outs);
         let mut lap = Lap::start(k % stride == 0);
-        let r = guarded(|| module.step(&tick, &sensed, &mut out));
+        let r = guarded(|| g.node.step(&tick, &inputs, &mut outputs));
         lap.lap(&mut exit.hist);
-        w.sensed.release(sensed);
+        let checked = r.is_ok().then(|| g.node.check(&outputs));
+        for (inlet, b) in w.inputs.iter().zip(received.drain(..)) {
+            inlet.release(b);
+        }
         if let Err(f) = r {
-            exit.failure = Some(module_failure(arm, a, role, k, f));
+            exit.failure = Some(module_failure(&id, rank, k, f));
             break;
         }
-        if let Err(bad) = check::task_command(&out) {
-            exit.failure = Some(bad_output(arm, a, role, k, bad));
+        if let Some(Err(bad)) = checked {
+            exit.failure = Some(bad_output(&id, rank, k, bad.0));
             break;
         }
-        if w.to_resolver.send(k, &out).is_err() {
+        if !send_all(&w.outputs, &outs, k) {
             break;
         }
-        if let Some(o) = &w.to_sink {
-            if o.send(k, &out).is_err() {
-                break;
-            }
-        }
-        let status = Stamped {
-            tick: k,
-            payload: out.status,
-        };
-        if w.status_tx.send(status).is_err() {
+        if w.done_tx.send(Stamped { tick: k, payload: () }).is_err() {
             break;
         }
         allocs.tick_done();
         k += 1;
     }
-    exit.allocs = allocs.report(module_id(arm, role));
-    exit
-}
-
-fn resolver_stage(cx: StageCtx<'_>, module: &mut dyn Resolver, w: ResolverWires) -> StageExit {
-    let StageCtx {
-        arm,
-        a,
-        dof,
-        dt_s,
-        probe,
-        stride,
-    } = cx;
-    Warmup { probe }.thread();
-    let role = Role::Resolver;
-    let mut exit = StageExit::new();
-    let mut allocs = AllocWindow::new(probe);
-    let mut out = JointCommand::zeros(dof);
-    let mut k = 0u64;
-    loop {
-        let cmd = recv_or_end!(exit, w.command, k, arm, a, role);
-        let sensed = match w.sensed.recv(k) {
-            Ok(s) => s,
-            Err(RecvFail::Gone) => break,
-            Err(RecvFail::Tick { expected, got }) => {
-                exit.failure = Some(mismatch(arm, a, role, w.sensed.name, expected, got));
-                break;
-            }
-        };
-        let tick = Tick::new(k, dt_s);
-        let mut lap = Lap::start(k % stride == 0);
-        let r = guarded(|| module.step(&tick, &cmd, &sensed, &mut out));
-        lap.lap(&mut exit.hist);
-        w.command.release(cmd);
-        w.sensed.release(sensed);
-        if let Err(f) = r {
-            exit.failure = Some(module_failure(arm, a, role, k, f));
-            break;
-        }
-        if let Err(bad) = check::joint_command(&out, dof) {
-            exit.failure = Some(bad_output(arm, a, role, k, bad));
-            break;
-        }
-        if w.to_plant.send(k, &out).is_err() {
-            break;
-        }
-        if let Some(o) = &w.to_sink {
-            if o.send(k, &out).is_err() {
-                break;
-            }
-        }
-        allocs.tick_done();
-        k += 1;
-    }
-    exit.allocs = allocs.report(module_id(arm, role));
-    exit
-}
-
-fn plant_stage(
-    cx: StageCtx<'_>,
-    module: &mut dyn Plant,
-    mut out: PlantOutput,
-    w: PlantWires,
-) -> StageExit {
-    let StageCtx {
-        arm,
-        a,
-        dof,
-        dt_s,
-        probe,
-        stride,
-    } = cx;
-    Warmup { probe }.thread();
-    let role = Role::Plant;
-    let mut exit = StageExit::new();
-    let mut allocs = AllocWindow::new(probe);
-    // Seed the feedback edges and the recorder with the initial state (tick 0).
-    let seeded = w.to_source.send(0, &out.sensed).is_ok()
-        && w.to_resolver.send(0, &out.sensed).is_ok()
-        && w.to_sink.as_ref().is_none_or(|o| o.send(0, &out).is_ok());
-    let mut k = 0u64;
-    while seeded && k < u64::MAX {
-        let cmd = recv_or_end!(exit, w.joint_command, k, arm, a, role);
-        let tick = Tick::new(k, dt_s);
-        let mut lap = Lap::start(k % stride == 0);
-        let r = guarded(|| module.step(&tick, &cmd, &mut out));
-        lap.lap(&mut exit.hist);
-        w.joint_command.release(cmd);
-        if let Err(f) = r {
-            exit.failure = Some(module_failure(arm, a, role, k, f));
-            break;
-        }
-        if let Err(bad) = check::plant_output(&out, dof) {
-            exit.failure = Some(bad_output(arm, a, role, k, bad));
-            break;
-        }
-        if w.to_source.send(k + 1, &out.sensed).is_err()
-            || w.to_resolver.send(k + 1, &out.sensed).is_err()
-        {
-            break;
-        }
-        if let Some(o) = &w.to_sink {
-            if o.send(k + 1, &out).is_err() {
-                break;
-            }
-        }
-        if w.done_tx
-            .send(Stamped {
-                tick: k,
-                payload: (),
-            })
-            .is_err()
-        {
-            break;
-        }
-        allocs.tick_done();
-        k += 1;
-    }
-    exit.allocs = allocs.report(module_id(arm, role));
-    exit.final_state = Some(out);
+    exit.allocs = allocs.report(id);
+    exit.outputs = outs;
     exit
 }
 
@@ -434,45 +322,37 @@ fn sink_stage(
     let mut allocs = AllocWindow::new(probe);
     let mut cycles: Vec<ArmCycle> = dofs.iter().map(|&n| ArmCycle::zeros(n)).collect();
     let mut k = 0u64;
-    let sink_mismatch = |edge: &'static str, expected: u64, got: u64| Failure {
-        tick: expected,
-        rank: crate::exec::SINK_RANK,
-        error: ExecError::TickMismatch {
-            id: "sink".into(),
-            edge,
-            expected,
-            got,
-        },
-    };
     macro_rules! take {
         ($inlet:expr, $k:expr, $end:lifetime) => {
-            match $inlet.recv($k) {
+            match recv_input(&$inlet, $k, "sink", SINK_RANK) {
                 Ok(v) => v,
-                Err(RecvFail::Gone) => break $end,
-                Err(RecvFail::Tick { expected, got }) => {
-                    exit.failure = Some(sink_mismatch($inlet.name, expected, got));
+                Err(f) => {
+                    exit.failure = f;
                     break $end;
                 }
             }
         };
     }
-    // Cycle k is recorded once every arm's plant has output the state at k + 1: then every
-    // module step of tick k succeeded, exactly as in the single-threaded driver. The state at
-    // k + 1 is held (one buffer per arm) until cycle k is written, then becomes cycle k + 1's.
-    let mut next: Vec<Option<PlantOutput>> = (0..inputs.len()).map(|_| None).collect();
+    // The state at k + 1 is held (one buffer per arm) until cycle k is written, then becomes
+    // cycle k + 1's.
+    let mut next: Vec<Option<Buf>> = (0..inputs.len()).map(|_| None).collect();
     'run: {
         for (cycle, input) in cycles.iter_mut().zip(&inputs) {
             let state = take!(input.state, 0, 'run);
-            check::cycle_state(cycle, &state);
+            check::cycle_state(cycle, downcast::<PlantOutput>(state.as_ref()));
             input.state.release(state);
         }
         loop {
             for ((cycle, input), held) in cycles.iter_mut().zip(&inputs).zip(next.iter_mut()) {
                 let cmd = take!(input.command, k, 'run);
-                cycle.command.copy_payload(&cmd);
+                cycle
+                    .command
+                    .copy_from_msg(downcast::<TaskCommand>(cmd.as_ref()));
                 input.command.release(cmd);
                 let jcmd = take!(input.joint_command, k, 'run);
-                cycle.joint_command.copy_payload(&jcmd);
+                cycle
+                    .joint_command
+                    .copy_from_msg(downcast::<JointCommand>(jcmd.as_ref()));
                 input.joint_command.release(jcmd);
                 *held = Some(take!(input.state, k + 1, 'run));
             }
@@ -486,7 +366,7 @@ fn sink_stage(
             }
             for ((cycle, input), held) in cycles.iter_mut().zip(&inputs).zip(next.iter_mut()) {
                 if let Some(state) = held.take() {
-                    check::cycle_state(cycle, &state);
+                    check::cycle_state(cycle, downcast::<PlantOutput>(state.as_ref()));
                     input.state.release(state);
                 }
             }
@@ -498,11 +378,11 @@ fn sink_stage(
     exit
 }
 
-/// Run the tick loop with one thread per stage.
+/// Run the tick loop with one thread per node.
 pub(crate) fn run<'s>(
     ctx: &LoopContext<'_>,
-    arms: &mut [ArmModules],
-    initial: Vec<PlantOutput>,
+    graph: &mut Graph,
+    initial: InitialValues,
     sink: Option<&mut (dyn CycleSink + 's)>,
 ) -> LoopResult {
     let config = ctx.config;
@@ -510,61 +390,36 @@ pub(crate) fn run<'s>(
     let probe = config.alloc_probe;
     let stride = u64::from(config.timing_stride_ticks.max(1));
     let recording = sink.is_some();
-    let n = arms.len();
+    let n_arms = graph.arms.len();
 
-    let mut wires: Vec<ArmWires> = arms.iter().map(|a| wire(a.dof, recording)).collect();
-    warm(&wires, dt_s, Warmup { probe });
-    let sink_inputs: Vec<SinkInputs> = wires.iter_mut().filter_map(|w| w.sink.take()).collect();
-    let dofs: Vec<usize> = arms.iter().map(|a| a.dof).collect();
-    let ids: Vec<String> = arms.iter().map(|a| a.id.clone()).collect();
+    let (node_wires, driver, sink_inputs) = wire(graph, &initial, recording);
+    let wu = Warmup { probe };
+    warm(&node_wires, &driver, dt_s, wu);
+    warm_edges(&node_wires, &driver, &sink_inputs, wu);
+    let dofs: Vec<usize> = graph.arms.iter().map(|a| a.tap.dof).collect();
+    let ids: Vec<String> = graph.nodes.iter().map(|g| g.info.id.clone()).collect();
+    let state_taps: Vec<(usize, usize)> = graph.arms.iter().map(|a| a.state).collect();
 
     let mut failures = Vec::new();
-    let mut tracks = vec![StatusTrack::new(); n];
+    let mut tracks = vec![StatusTrack::new(); n_arms];
     let mut pacer = Pacer::new(config);
     let mut driver_allocs = AllocWindow::new(probe);
     let mut completed = 0u64;
     let mut all_terminal = false;
+    let DriverWires {
+        tick_txs,
+        done_rxs,
+        commands,
+    } = driver;
 
-    let (module_exits, sink_exit) = std::thread::scope(|s| {
-        let mut handles = Vec::with_capacity(3 * n);
-        let mut drivers = Vec::with_capacity(n);
-        for (a, ((arm, w), init)) in arms.iter_mut().zip(wires).zip(initial).enumerate() {
-            let ArmModules {
-                id,
-                dof,
-                source,
-                resolver,
-                plant,
-            } = arm;
-            let (id, dof) = (id.as_str(), *dof);
-            let cx = StageCtx {
-                arm: id,
-                a,
-                dof,
-                dt_s,
-                probe,
-                stride,
-            };
-            let ArmWires {
-                source: sw,
-                resolver: rw,
-                plant: pw,
-                driver,
-                sink: _,
-            } = w;
-            drivers.push(driver);
-            let source = source.as_mut();
-            let resolver = resolver.as_mut();
-            let plant = plant.as_mut();
-            let spawn = |role: Role| std::thread::Builder::new().name(format!("rst-{id}-{role}"));
-            let h = [
-                spawn(Role::Command).spawn_scoped(s, move || source_stage(cx, source, sw)),
-                spawn(Role::Resolver).spawn_scoped(s, move || resolver_stage(cx, resolver, rw)),
-                spawn(Role::Plant).spawn_scoped(s, move || plant_stage(cx, plant, init, pw)),
-            ];
-            for (role, h) in Role::ALL.into_iter().zip(h) {
-                handles.push((a, role, h));
-            }
+    let (node_exits, sink_exit) = std::thread::scope(|s| {
+        let mut handles = Vec::with_capacity(graph.nodes.len());
+        for ((g, w), outs) in graph.nodes.iter_mut().zip(node_wires).zip(initial) {
+            let name = format!("rst-{}", g.info.id.replace('/', "-"));
+            let h = std::thread::Builder::new()
+                .name(name)
+                .spawn_scoped(s, move || node_stage(g, outs, w, dt_s, probe, stride));
+            handles.push(h);
         }
         let sink_handle = sink.map(|sink| {
             std::thread::Builder::new()
@@ -575,8 +430,8 @@ pub(crate) fn run<'s>(
         });
 
         // The driver: the tick loop.
-        let spawned = handles.iter().all(|(_, _, h)| h.is_ok())
-            && sink_handle.as_ref().is_none_or(|h| h.is_ok());
+        let spawned =
+            handles.iter().all(|h| h.is_ok()) && sink_handle.as_ref().is_none_or(|h| h.is_ok());
         if !spawned {
             failures.push(driver_failure(
                 0,
@@ -594,33 +449,38 @@ pub(crate) fn run<'s>(
             }
             let release = pacer.begin(k);
             let tick = Tick::new(k, dt_s);
-            for d in &drivers {
-                if d.tick_tx
-                    .send(Stamped {
-                        tick: k,
-                        payload: tick,
-                    })
-                    .is_err()
-                {
+            for tx in &tick_txs {
+                if tx.send(Stamped { tick: k, payload: tick }).is_err() {
                     break 'ticks;
                 }
             }
-            for (a, d) in drivers.iter().enumerate() {
-                match recv_signal(&d.status_rx, k) {
-                    Ok(status) => tracks[a].push(k, status),
-                    Err(RecvFail::Gone) => break 'ticks,
-                    Err(RecvFail::Tick { expected, got }) => {
-                        failures.push(driver_mismatch("status", expected, got));
+            for (a, inlet) in commands.iter().enumerate() {
+                match recv_input(inlet, k, "driver", crate::driver::DRIVER_RANK) {
+                    Ok(cmd) => {
+                        tracks[a].push(k, downcast::<TaskCommand>(cmd.as_ref()).status);
+                        inlet.release(cmd);
+                    }
+                    Err(None) => break 'ticks,
+                    Err(Some(f)) => {
+                        failures.push(f);
                         break 'ticks;
                     }
                 }
             }
-            for d in &drivers {
-                match recv_signal(&d.done_rx, k) {
+            for rx in &done_rxs {
+                match recv_signal(rx, k) {
                     Ok(()) => {}
                     Err(RecvFail::Gone) => break 'ticks,
                     Err(RecvFail::Tick { expected, got }) => {
-                        failures.push(driver_mismatch("done", expected, got));
+                        failures.push(driver_failure(
+                            expected,
+                            ExecError::TickMismatch {
+                                id: "driver".into(),
+                                edge: "done".into(),
+                                expected,
+                                got,
+                            },
+                        ));
                         break 'ticks;
                     }
                 }
@@ -640,25 +500,27 @@ pub(crate) fn run<'s>(
         }
         pacer.finish();
         // End of the run: release every stage.
-        drop(drivers);
+        drop(tick_txs);
+        drop(commands);
+        drop(done_rxs);
 
-        let mut module_exits = Vec::with_capacity(handles.len());
-        for (a, role, h) in handles {
-            let exit = match h {
-                Ok(h) => h.join().unwrap_or_else(|payload| {
-                    lost_stage(module_id(&ids[a], role), payload.as_ref())
-                }),
+        let node_exits: Vec<StageExit> = handles
+            .into_iter()
+            .zip(&ids)
+            .map(|(h, id)| match h {
+                Ok(h) => h
+                    .join()
+                    .unwrap_or_else(|payload| lost_stage(id.clone(), payload.as_ref())),
                 Err(_) => StageExit::new(),
-            };
-            module_exits.push((a, role, exit));
-        }
+            })
+            .collect();
         let sink_exit = sink_handle.map(|h| match h {
             Ok(h) => h
                 .join()
                 .unwrap_or_else(|payload| lost_stage("sink".into(), payload.as_ref())),
             Err(_) => StageExit::new(),
         });
-        (module_exits, sink_exit)
+        (node_exits, sink_exit)
     });
 
     // Assemble the result.
@@ -666,19 +528,26 @@ pub(crate) fn run<'s>(
     pacer.fill(&mut timing, completed);
     let mut allocations = Vec::new();
     allocations.extend(driver_allocs.report("driver".into()));
-    let mut final_states: Vec<Option<PlantOutput>> = vec![None; n];
-    for (a, role, exit) in module_exits {
+    for (g, exit) in graph.nodes.iter().zip(&node_exits) {
         timing.modules.push(ModuleTiming {
-            arm: arms[a].id.clone(),
-            role,
-            kind: arms[a].kinds()[role as usize],
+            arm: g.info.arm.clone(),
+            role: g.info.role,
+            kind: g.node.kind(),
             step: exit.hist.stats(),
         });
+    }
+    let final_states = state_taps
+        .iter()
+        .map(|&(n, p)| {
+            node_exits[n]
+                .outputs
+                .get(p)
+                .map(|b| downcast::<PlantOutput>(b.as_ref()).clone())
+        })
+        .collect();
+    for exit in node_exits {
         allocations.extend(exit.allocs);
         failures.extend(exit.failure);
-        if role == Role::Plant {
-            final_states[a] = exit.final_state;
-        }
     }
     if let Some(exit) = sink_exit {
         timing.sink = Some(exit.hist.stats());
@@ -705,16 +574,33 @@ pub(crate) fn run<'s>(
     }
 }
 
-fn driver_mismatch(edge: &'static str, expected: u64, got: u64) -> Failure {
-    driver_failure(
-        expected,
-        ExecError::TickMismatch {
-            id: "driver".into(),
-            edge,
-            expected,
-            got,
-        },
-    )
+/// Warm every edge: each outlet of a node against the inlet it feeds. The inlets live in the
+/// consumers' wires (and the sink's and the driver's); pair them by name.
+fn warm_edges(nodes: &[NodeWires], driver: &DriverWires, sink: &[SinkInputs], wu: Warmup) {
+    let mut inlets: Vec<&Inlet<Buf>> = Vec::new();
+    for w in nodes {
+        inlets.extend(&w.inputs);
+    }
+    for s in sink {
+        inlets.extend([&s.state, &s.command, &s.joint_command]);
+    }
+    inlets.extend(&driver.commands);
+    std::thread::scope(|s| {
+        for w in nodes {
+            for port in &w.outputs {
+                for send in port {
+                    if let Some(inlet) = inlets.iter().find(|i| send.outlet.feeds(i)) {
+                        let inlet: &Inlet<Buf> = inlet;
+                        let outlet = &send.outlet;
+                        s.spawn(move || {
+                            wu.thread();
+                            wu.edge(outlet, inlet)
+                        });
+                    }
+                }
+            }
+        }
+    });
 }
 
 /// A stage thread that panicked outside a guarded call (an executive fault).

@@ -64,10 +64,10 @@ fn per_stage_driver_allocates_nothing_per_cycle() {
         let mut sink = HashSink::new();
         let report = run(ExecConfig::new(1000.0, ticks), sleep, &mut sink);
         assert_eq!(sink.cycles, ticks);
-        // driver + 3 arms x 3 modules + sink
-        assert_no_allocations(&report, 11, ticks);
+        // driver + 3 arms x 4 nodes (kinematics and three modules) + sink
+        assert_no_allocations(&report, 14, ticks);
         let report = run(ExecConfig::new(1000.0, ticks), sleep, &mut NullSink);
-        assert_no_allocations(&report, 10, ticks);
+        assert_no_allocations(&report, 13, ticks);
     }
 }
 
@@ -91,7 +91,7 @@ fn realtime_pacing_allocates_nothing_per_cycle() {
             config.pacing = Pacing::Realtime { policy };
             let mut sink = HashSink::new();
             let report = run(config, Some(3), &mut sink);
-            let stages = if threads == Threads::Single { 1 } else { 11 };
+            let stages = if threads == Threads::Single { 1 } else { 14 };
             assert_no_allocations(&report, stages, 60);
         }
     }

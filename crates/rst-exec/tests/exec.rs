@@ -309,14 +309,19 @@ fn timing_report_covers_every_module() {
     for threads in BOTH {
         let (_, report) = capture(config(threads, 9), three_arms(None));
         let t = &report.timing;
-        assert_eq!(t.modules.len(), 9);
+        // four nodes per arm: the kinematics stage, then the three modules
+        assert_eq!(t.modules.len(), 12);
         for (i, m) in t.modules.iter().enumerate() {
-            assert_eq!(m.role, Role::ALL[i % 3]);
+            let expected = match i % 4 {
+                0 => Role::Kinematics,
+                r => Role::ALL[r - 1],
+            };
+            assert_eq!(m.role, expected);
             assert_eq!(m.step.count, 9);
             assert!(m.step.min_s <= m.step.mean_s && m.step.mean_s <= m.step.max_s);
             assert!(m.step.p99_s <= m.step.max_s);
         }
-        assert_eq!(t.modules[3].arm, "right");
+        assert_eq!(t.modules[4].arm, "right");
         assert_eq!(t.cycle.count, 9);
         assert_eq!(t.sink.unwrap().count, 9);
         assert!(t.wall_s > 0.0 && t.cycles_per_s > 0.0);

@@ -61,11 +61,23 @@ fn realtime_run_reports_timing_and_keeps_results() {
         assert_eq!(report.ticks_run, ticks);
         assert_eq!(t.cycle.count, ticks);
         assert_eq!(t.start_jitter.unwrap().count, ticks);
-        assert!(t.start_jitter.unwrap().min_s >= 0.0);
-        assert_eq!(t.modules.len(), 6);
+        // cycle 0 defines the schedule (its release is t0): its start jitter is exactly zero
+        let jitter = t.start_jitter.unwrap();
+        assert_eq!(jitter.min_s, 0.0);
+        // two arms of four nodes (the kinematics stage and three modules)
+        assert_eq!(t.modules.len(), 8);
         assert!(t.modules.iter().all(|m| m.step.count == ticks));
         assert!(t.wall_s >= (ticks - 1) as f64 * 1e-3, "wall {}", t.wall_s);
-        assert!(t.overruns <= ticks);
+        // a cycle overruns when its start jitter plus its execution exceed one period: overruns
+        // are only counted when some cycle can have done so
+        let period_s = 1e-3;
+        assert!(
+            t.overruns == 0 || jitter.max_s + t.cycle.max_s > period_s,
+            "{} overruns with start jitter <= {} s and cycles <= {} s",
+            t.overruns,
+            jitter.max_s,
+            t.cycle.max_s
+        );
         assert_eq!(t.skipped_periods, 0);
         assert!(
             cycle_bits(&sink.cycles) == reference(1000.0, ticks),

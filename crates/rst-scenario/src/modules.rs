@@ -318,6 +318,13 @@ pub fn goals_in_base(setup: &ArmSetup) -> Result<Vec<Isometry3<f64>>, BuildError
     }
 }
 
+/// The kinematics stage of an arm: the POR pose and Jacobian of its sensed state with the
+/// controller's model of the arm (the scenario's model), once per cycle, for the arm's command
+/// source and resolver.
+pub fn build_kinematics(setup: &ArmSetup) -> Box<dyn rst_core::StateKinematics> {
+    Box::new(rst_kinematics::KinematicsStage::new(&setup.model))
+}
+
 /// Build the command source of an arm; `dir` resolves relative data paths.
 pub fn build_command(setup: &ArmSetup, dir: &Path) -> Result<Box<dyn CommandSource>, BuildError> {
     use rst_command::PoseSpec;

@@ -5,7 +5,8 @@
 
 use rst_core::{
     ArmCycle, CommandSource, CommandStatus, JointCommand, JointFlags, JointState, JointVec, Module,
-    ModuleError, Plant, PlantOutput, Reasons, Resolver, TaskCommand, Tick,
+    ModuleError, Plant, PlantOutput, PoseJacobian, Reasons, Resolver, ResolverInput,
+    StateKinematics, TaskCommand, Tick,
 };
 use rst_exec::{ArmModules, CycleSink, RunReport, SinkError};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -177,12 +178,15 @@ impl CommandSource for MockSource {
         &mut self,
         tick: &Tick,
         sensed: &JointState,
+        kinematics: &PoseJacobian,
         out: &mut TaskCommand,
     ) -> Result<(), ModuleError> {
         let fault = self.core.enter(tick, sensed.q.as_slice())?;
         let mean_q = sensed.q.mean();
+        let x = kinematics.base_from_por.translation.vector.x;
         for i in 0..6 {
-            out.twist_por_in_base[i] = 0.1 * (tick.t_s + i as f64).sin() - 0.05 * mean_q;
+            out.twist_por_in_base[i] =
+                0.1 * (tick.t_s + i as f64).sin() - 0.05 * mean_q - 0.01 * x;
         }
         out.position_error_m = sensed.q.norm();
         out.angle_error_rad = mean_q.abs();
@@ -206,7 +210,35 @@ impl CommandSource for MockSource {
     }
 }
 
-/// Resolver: `qd_i = twist[i % 6] (1 + 0.1 i) - 0.2 q_i` with diagnostics that vary.
+/// Kinematics: POR at `(sum q, mean q, 0)`, Jacobian row 0 = `q`, row 1 = `qd`.
+pub struct MockKinematics;
+
+impl Module for MockKinematics {
+    fn kind(&self) -> &'static str {
+        "mock_kinematics"
+    }
+}
+
+impl StateKinematics for MockKinematics {
+    fn step(
+        &mut self,
+        _tick: &Tick,
+        sensed: &JointState,
+        out: &mut PoseJacobian,
+    ) -> Result<(), ModuleError> {
+        let v = &mut out.base_from_por.translation.vector;
+        v.x = sensed.q.sum();
+        v.y = sensed.q.mean();
+        for i in 0..sensed.q.len() {
+            out.jac_por_in_base[(0, i)] = sensed.q[i];
+            out.jac_por_in_base[(1, i)] = sensed.qd[i];
+        }
+        Ok(())
+    }
+}
+
+/// Resolver: `qd_i = twist[i % 6] (1 + 0.1 i) - 0.2 q_i - 0.1 J[1, i]` with diagnostics that
+/// vary.
 pub struct MockResolver {
     core: Core,
 }
@@ -235,15 +267,17 @@ impl Resolver for MockResolver {
     fn step(
         &mut self,
         tick: &Tick,
-        cmd: &TaskCommand,
-        state: &JointState,
+        input: &ResolverInput<'_>,
         out: &mut JointCommand,
     ) -> Result<(), ModuleError> {
+        let (cmd, state) = (input.command, input.sensed);
         let fault = self.core.enter(tick, state.q.as_slice())?;
         let n = state.q.len();
         out.diagnostics.reset();
         for i in 0..n {
-            out.qd[i] = cmd.twist_por_in_base[i % 6] * (1.0 + 0.1 * i as f64) - 0.2 * state.q[i];
+            out.qd[i] = cmd.twist_por_in_base[i % 6] * (1.0 + 0.1 * i as f64)
+                - 0.2 * state.q[i]
+                - 0.1 * input.kinematics.jac_por_in_base[(1, i)];
             out.diagnostics.weights[i] = 1.0 + (state.q[i] * 10.0).abs();
             out.diagnostics.at_stop[i] = state.q[i].abs() > 0.05;
         }
@@ -373,6 +407,7 @@ pub fn mock_arm(id: &str, dof: usize, offset: f64, spec: ArmSpec) -> ArmModules 
     ArmModules::new(
         id,
         dof,
+        Box::new(MockKinematics),
         Box::new(source),
         Box::new(MockResolver::new(spec.resolver)),
         Box::new(MockPlant::new(q0, spec.plant)),

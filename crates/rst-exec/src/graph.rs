@@ -1,0 +1,625 @@
+//! The graph a run executes: nodes with typed ports, edges between them, and the arms whose
+//! cycles the sink records. [`GraphBuilder::build`] checks it before tick 0: every input
+//! connected exactly once, the types of both ends equal, every loop crossing a delayed
+//! (feedback) edge whose producer gives an initial value, no output left without a consumer
+//! unless it is declared optional. A violation is a [`GraphError`] naming the nodes and ports.
+
+use crate::node::{Node, Ports, Source};
+use crate::report::Role;
+use rst_core::{JointCommand, PlantOutput, TaskCommand};
+use std::fmt;
+
+/// What the executive knows of a node besides its ports.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct NodeInfo {
+    /// Unique id, `"<arm>/<role>"` for the modules of an arm (e.g. `"arm1/resolver"`).
+    pub id: String,
+    /// The arm the node belongs to (empty for a node of several arms).
+    pub arm: String,
+    /// The node's role.
+    pub role: Role,
+}
+
+impl NodeInfo {
+    /// The node of role `role` of arm `arm`, with id `"<arm>/<role>"`.
+    pub fn of_arm(arm: &str, role: Role) -> Self {
+        Self {
+            id: format!("{arm}/{role}"),
+            arm: arm.to_owned(),
+            role,
+        }
+    }
+}
+
+/// An output or input port: node id and port name.
+#[derive(Clone, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct PortRef {
+    /// Node id.
+    pub node: String,
+    /// Port name.
+    pub port: String,
+}
+
+impl PortRef {
+    /// Port `port` of node `node`.
+    pub fn new(node: impl Into<String>, port: impl Into<String>) -> Self {
+        Self {
+            node: node.into(),
+            port: port.into(),
+        }
+    }
+}
+
+impl fmt::Display for PortRef {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}.{}", self.node, self.port)
+    }
+}
+
+/// The ports of one arm that the sink records each cycle ([`rst_core::ArmCycle`]).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ArmTap {
+    /// Arm id: unique in a run, non-empty, without `/`.
+    pub id: String,
+    /// Number of joints.
+    pub dof: usize,
+    /// Kinds of the arm's command source, resolver and plant (in [`Role::ALL`] order).
+    pub kinds: [&'static str; 3],
+    /// A `PlantOutput` output with an initial value: the cycle of tick `k` records its value
+    /// of tick `k - 1` (the state at `k`), or its initial value at tick 0.
+    pub state: PortRef,
+    /// A `TaskCommand` output: the cycle records its value of tick `k`. Its status drives the
+    /// stop rule (every arm terminal).
+    pub command: PortRef,
+    /// A `JointCommand` output: the cycle records its value of tick `k`.
+    pub joint_command: PortRef,
+}
+
+/// A graph that is not valid.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum GraphError {
+    /// Two nodes have the same id.
+    #[error("two nodes are named `{id}`")]
+    DuplicateNode {
+        /// The id.
+        id: String,
+    },
+    /// An edge or tap names a node that does not exist.
+    #[error("{place} names node `{node}`, which does not exist (nodes: {known})")]
+    UnknownNode {
+        /// The edge or tap.
+        place: String,
+        /// The node id named.
+        node: String,
+        /// The node ids of the graph.
+        known: String,
+    },
+    /// An edge or tap names a port the node does not declare.
+    #[error("{place} names {direction} `{port}` of `{node}`, which it does not have ({direction}s: {known})")]
+    UnknownPort {
+        /// The edge or tap.
+        place: String,
+        /// `"input"` or `"output"`.
+        direction: &'static str,
+        /// The node id.
+        node: String,
+        /// The port named.
+        port: String,
+        /// The ports the node declares in that direction.
+        known: String,
+    },
+    /// The two ends of an edge carry different message types.
+    #[error("edge {from} -> {to}: output type {from_type} does not match input type {to_type}")]
+    TypeMismatch {
+        /// The output.
+        from: PortRef,
+        /// Its message type.
+        from_type: &'static str,
+        /// The input.
+        to: PortRef,
+        /// Its message type.
+        to_type: &'static str,
+    },
+    /// An input has two producers.
+    #[error("input {input} has two producers: {first} and {second}")]
+    TwoProducers {
+        /// The input.
+        input: PortRef,
+        /// The first producer connected.
+        first: PortRef,
+        /// The second.
+        second: PortRef,
+    },
+    /// An input has no producer.
+    #[error("input {input} ({ty}) is not connected")]
+    UnconnectedInput {
+        /// The input.
+        input: PortRef,
+        /// Its message type.
+        ty: &'static str,
+    },
+    /// A loop of edges none of which is delayed: no order of the nodes can compute it.
+    #[error("the cycle {} has no delayed (feedback) edge", cycle.join(" -> "))]
+    CycleWithoutDelay {
+        /// The nodes of the cycle, the first repeated at the end.
+        cycle: Vec<String>,
+    },
+    /// A delayed edge from an output that gives no initial value for tick 0.
+    #[error("delayed edge {from} -> {to}: output {from} has no initial value for tick 0")]
+    NoInitialValue {
+        /// The output.
+        from: PortRef,
+        /// The input.
+        to: PortRef,
+    },
+    /// An output nobody reads that is not declared optional.
+    #[error("output {output} ({ty}) has no consumer and is not declared optional")]
+    OrphanOutput {
+        /// The output.
+        output: PortRef,
+        /// Its message type.
+        ty: &'static str,
+    },
+    /// An arm tap of the wrong type or without the initial value it needs.
+    #[error("arm `{arm}`: its {tap} tap {port} must be {expected}")]
+    BadTap {
+        /// The arm id.
+        arm: String,
+        /// `"state"`, `"command"` or `"joint_command"`.
+        tap: &'static str,
+        /// The port.
+        port: PortRef,
+        /// What it must be.
+        expected: &'static str,
+    },
+    /// An arm id that is empty, repeated or contains `/`, or an arm without joints.
+    #[error("arm `{arm}`: {reason}")]
+    BadArm {
+        /// The arm id.
+        arm: String,
+        /// What is wrong.
+        reason: String,
+    },
+}
+
+struct EdgeSpec {
+    from: PortRef,
+    to: PortRef,
+    delayed: bool,
+}
+
+/// Builds a [`Graph`]: add nodes, connect their ports, name the arms' taps, then
+/// [`build`](Self::build), which checks everything.
+#[derive(Default)]
+pub struct GraphBuilder {
+    nodes: Vec<(NodeInfo, Box<dyn Node>)>,
+    edges: Vec<EdgeSpec>,
+    arms: Vec<ArmTap>,
+}
+
+impl fmt::Debug for GraphBuilder {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("GraphBuilder")
+            .field("nodes", &self.nodes.iter().map(|n| &n.0.id).collect::<Vec<_>>())
+            .field("edges", &self.edges.len())
+            .field("arms", &self.arms)
+            .finish()
+    }
+}
+
+impl GraphBuilder {
+    /// An empty graph.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Add a node. Nodes keep the order they are added in wherever the graph allows (the
+    /// single-threaded driver's order within a tick, and the order failures of one tick are
+    /// ranked in).
+    pub fn node(&mut self, info: NodeInfo, node: Box<dyn Node>) -> &mut Self {
+        self.nodes.push((info, node));
+        self
+    }
+
+    /// Connect output `from` to input `to`: the input reads the output's value of the same
+    /// tick.
+    pub fn edge(&mut self, from: PortRef, to: PortRef) -> &mut Self {
+        self.edges.push(EdgeSpec {
+            from,
+            to,
+            delayed: false,
+        });
+        self
+    }
+
+    /// A feedback edge: input `to` reads the output's value of the previous tick, and at tick
+    /// 0 its initial value.
+    pub fn feedback(&mut self, from: PortRef, to: PortRef) -> &mut Self {
+        self.edges.push(EdgeSpec {
+            from,
+            to,
+            delayed: true,
+        });
+        self
+    }
+
+    /// Record an arm's cycle from these ports.
+    pub fn arm(&mut self, tap: ArmTap) -> &mut Self {
+        self.arms.push(tap);
+        self
+    }
+
+    /// Check the graph and order its nodes.
+    pub fn build(self) -> Result<Graph, GraphError> {
+        build(self)
+    }
+}
+
+/// An output port of a checked graph and who reads it.
+pub(crate) struct OutPort {
+    /// Consumers: (node index, input index, delayed).
+    pub(crate) consumers: Vec<(usize, usize, bool)>,
+    /// The value of the previous tick is needed (a delayed consumer or a state tap).
+    pub(crate) keeps_previous: bool,
+}
+
+/// A node of a checked graph.
+pub(crate) struct GraphNode {
+    pub(crate) info: NodeInfo,
+    pub(crate) node: Box<dyn Node>,
+    pub(crate) ports: Ports,
+    /// Declaration index: ranks the node's failures among those of one tick.
+    pub(crate) rank: u64,
+    /// Where each input reads from (indices into the ordered nodes).
+    pub(crate) inputs: Vec<Source>,
+    pub(crate) outputs: Vec<OutPort>,
+}
+
+/// An arm of a checked graph: its taps as (node index, output index).
+pub(crate) struct GraphArm {
+    pub(crate) tap: ArmTap,
+    pub(crate) state: (usize, usize),
+    pub(crate) command: (usize, usize),
+    pub(crate) joint_command: (usize, usize),
+}
+
+/// A checked graph, its nodes in an order that computes every non-delayed edge's producer
+/// before its consumer.
+pub struct Graph {
+    pub(crate) nodes: Vec<GraphNode>,
+    pub(crate) arms: Vec<GraphArm>,
+}
+
+impl fmt::Debug for Graph {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("Graph")
+            .field("nodes", &self.node_ids())
+            .field("arms", &self.arms.iter().map(|a| &a.tap.id).collect::<Vec<_>>())
+            .finish()
+    }
+}
+
+impl Graph {
+    /// Node ids in execution order.
+    pub fn node_ids(&self) -> Vec<&str> {
+        self.nodes.iter().map(|n| n.info.id.as_str()).collect()
+    }
+
+    /// The arms' taps, in the order the sink gets their cycles.
+    pub fn arms(&self) -> impl Iterator<Item = &ArmTap> {
+        self.arms.iter().map(|a| &a.tap)
+    }
+}
+
+fn names(ports: &[crate::node::PortDecl]) -> String {
+    if ports.is_empty() {
+        return "none".into();
+    }
+    ports
+        .iter()
+        .map(|p| p.name.as_str())
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+fn build(b: GraphBuilder) -> Result<Graph, GraphError> {
+    let GraphBuilder { nodes, edges, arms } = b;
+    let ports: Vec<Ports> = nodes.iter().map(|(_, n)| n.ports()).collect();
+    for (i, (info, _)) in nodes.iter().enumerate() {
+        if nodes[..i].iter().any(|(o, _)| o.id == info.id) {
+            return Err(GraphError::DuplicateNode {
+                id: info.id.clone(),
+            });
+        }
+    }
+    let known = || {
+        nodes
+            .iter()
+            .map(|(i, _)| i.id.as_str())
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let find_node = |place: &dyn Fn() -> String, id: &str| {
+        nodes
+            .iter()
+            .position(|(i, _)| i.id == id)
+            .ok_or_else(|| GraphError::UnknownNode {
+                place: place(),
+                node: id.to_owned(),
+                known: known(),
+            })
+    };
+    let find_port = |place: &dyn Fn() -> String, r: &PortRef, output: bool| {
+        let n = find_node(place, &r.node)?;
+        let list = if output {
+            &ports[n].outputs
+        } else {
+            &ports[n].inputs
+        };
+        let p = list
+            .iter()
+            .position(|p| p.name == r.port)
+            .ok_or_else(|| GraphError::UnknownPort {
+                place: place(),
+                direction: if output { "output" } else { "input" },
+                node: r.node.clone(),
+                port: r.port.clone(),
+                known: names(list),
+            })?;
+        Ok::<_, GraphError>((n, p))
+    };
+
+    // inputs[n][p]: (producer node, output, delayed, the edge's output ref)
+    let mut producers: Vec<Vec<Option<(usize, usize, bool, PortRef)>>> =
+        ports.iter().map(|p| vec![None; p.inputs.len()]).collect();
+    let mut consumers: Vec<Vec<Vec<(usize, usize, bool)>>> = ports
+        .iter()
+        .map(|p| vec![Vec::new(); p.outputs.len()])
+        .collect();
+    for e in &edges {
+        let place = || format!("edge {} -> {}", e.from, e.to);
+        let (fnode, fport) = find_port(&place, &e.from, true)?;
+        let (tnode, tport) = find_port(&place, &e.to, false)?;
+        let (out, inp) = (&ports[fnode].outputs[fport], &ports[tnode].inputs[tport]);
+        if out.ty != inp.ty {
+            return Err(GraphError::TypeMismatch {
+                from: e.from.clone(),
+                from_type: out.ty.name(),
+                to: e.to.clone(),
+                to_type: inp.ty.name(),
+            });
+        }
+        if e.delayed && !out.initial {
+            return Err(GraphError::NoInitialValue {
+                from: e.from.clone(),
+                to: e.to.clone(),
+            });
+        }
+        let slot = &mut producers[tnode][tport];
+        if let Some((_, _, _, first)) = slot {
+            return Err(GraphError::TwoProducers {
+                input: e.to.clone(),
+                first: first.clone(),
+                second: e.from.clone(),
+            });
+        }
+        *slot = Some((fnode, fport, e.delayed, e.from.clone()));
+        consumers[fnode][fport].push((tnode, tport, e.delayed));
+    }
+    for (n, list) in producers.iter().enumerate() {
+        for (p, prod) in list.iter().enumerate() {
+            if prod.is_none() {
+                return Err(GraphError::UnconnectedInput {
+                    input: PortRef::new(&nodes[n].0.id, &ports[n].inputs[p].name),
+                    ty: ports[n].inputs[p].ty.name(),
+                });
+            }
+        }
+    }
+
+    // arms and their taps
+    let mut tapped: Vec<Vec<bool>> = ports.iter().map(|p| vec![false; p.outputs.len()]).collect();
+    let mut keeps: Vec<Vec<bool>> = consumers
+        .iter()
+        .map(|c| c.iter().map(|l| l.iter().any(|e| e.2)).collect())
+        .collect();
+    let mut graph_arms = Vec::with_capacity(arms.len());
+    for (i, tap) in arms.into_iter().enumerate() {
+        let bad_arm = |reason: String| GraphError::BadArm {
+            arm: tap.id.clone(),
+            reason,
+        };
+        if tap.id.is_empty() || tap.id.contains('/') {
+            return Err(bad_arm("an arm id must be non-empty and must not contain `/`".into()));
+        }
+        if graph_arms.iter().take(i).any(|a: &GraphArm| a.tap.id == tap.id) {
+            return Err(bad_arm("two arms have this id".into()));
+        }
+        if tap.dof == 0 {
+            return Err(bad_arm("an arm needs at least one joint".into()));
+        }
+        let mut resolve = |name: &'static str,
+                           r: &PortRef,
+                           ty: crate::node::MsgType,
+                           expected: &'static str,
+                           initial: bool| {
+            let place = || format!("arm `{}`'s {name} tap", tap.id);
+            let (n, p) = find_port(&place, r, true)?;
+            let decl = &ports[n].outputs[p];
+            if decl.ty != ty || (initial && !decl.initial) {
+                return Err(GraphError::BadTap {
+                    arm: tap.id.clone(),
+                    tap: name,
+                    port: r.clone(),
+                    expected,
+                });
+            }
+            tapped[n][p] = true;
+            if initial {
+                keeps[n][p] = true;
+            }
+            Ok((n, p))
+        };
+        use crate::node::MsgType;
+        let state = resolve(
+            "state",
+            &tap.state,
+            MsgType::of::<PlantOutput>(),
+            "a PlantOutput output with an initial value",
+            true,
+        )?;
+        let command = resolve(
+            "command",
+            &tap.command,
+            MsgType::of::<TaskCommand>(),
+            "a TaskCommand output",
+            false,
+        )?;
+        let joint_command = resolve(
+            "joint_command",
+            &tap.joint_command,
+            MsgType::of::<JointCommand>(),
+            "a JointCommand output",
+            false,
+        )?;
+        graph_arms.push(GraphArm {
+            tap,
+            state,
+            command,
+            joint_command,
+        });
+    }
+    for (n, list) in consumers.iter().enumerate() {
+        for (p, c) in list.iter().enumerate() {
+            let decl = &ports[n].outputs[p];
+            if c.is_empty() && !tapped[n][p] && !decl.optional {
+                return Err(GraphError::OrphanOutput {
+                    output: PortRef::new(&nodes[n].0.id, &decl.name),
+                    ty: decl.ty.name(),
+                });
+            }
+        }
+    }
+
+    let order = topological_order(&nodes, &producers)?;
+    // position of each declared node in the execution order
+    let mut at = vec![0usize; nodes.len()];
+    for (pos, &n) in order.iter().enumerate() {
+        at[n] = pos;
+    }
+    let mut slots: Vec<Option<(NodeInfo, Box<dyn Node>)>> = nodes.into_iter().map(Some).collect();
+    let mut ordered = Vec::with_capacity(order.len());
+    for &n in &order {
+        let (info, node) = slots[n].take().expect("each node is ordered once");
+        let inputs = producers[n]
+            .iter()
+            .map(|prod| {
+                let (pn, pp, delayed, _) = prod.as_ref().expect("every input is connected");
+                if *delayed {
+                    Source::Delayed {
+                        node: at[*pn],
+                        port: *pp,
+                    }
+                } else {
+                    Source::Current {
+                        node: at[*pn],
+                        port: *pp,
+                    }
+                }
+            })
+            .collect();
+        let outputs = consumers[n]
+            .iter()
+            .zip(&keeps[n])
+            .map(|(c, &keeps_previous)| OutPort {
+                consumers: c.iter().map(|&(cn, cp, d)| (at[cn], cp, d)).collect(),
+                keeps_previous,
+            })
+            .collect();
+        ordered.push(GraphNode {
+            info,
+            node,
+            ports: ports[n].clone(),
+            rank: n as u64,
+            inputs,
+            outputs,
+        });
+    }
+    for arm in &mut graph_arms {
+        for t in [&mut arm.state, &mut arm.command, &mut arm.joint_command] {
+            t.0 = at[t.0];
+        }
+    }
+    Ok(Graph {
+        nodes: ordered,
+        arms: graph_arms,
+    })
+}
+
+/// Kahn's algorithm over the non-delayed edges, taking the earliest declared ready node each
+/// time (so the order is the declaration order wherever the edges allow).
+fn topological_order(
+    nodes: &[(NodeInfo, Box<dyn Node>)],
+    producers: &[Vec<Option<(usize, usize, bool, PortRef)>>],
+) -> Result<Vec<usize>, GraphError> {
+    let n = nodes.len();
+    // preds[i]: nodes whose this-tick output node i reads
+    let preds: Vec<Vec<usize>> = producers
+        .iter()
+        .map(|list| {
+            let mut p: Vec<usize> = list
+                .iter()
+                .flatten()
+                .filter(|(_, _, delayed, _)| !delayed)
+                .map(|(pn, _, _, _)| *pn)
+                .collect();
+            p.sort_unstable();
+            p.dedup();
+            p
+        })
+        .collect();
+    let mut done = vec![false; n];
+    let mut order = Vec::with_capacity(n);
+    while order.len() < n {
+        let next = (0..n).find(|&i| !done[i] && preds[i].iter().all(|&p| done[p]));
+        match next {
+            Some(i) => {
+                done[i] = true;
+                order.push(i);
+            }
+            None => return Err(cycle_error(nodes, &preds, &done)),
+        }
+    }
+    Ok(order)
+}
+
+/// Name one cycle among the nodes left unordered (each has an unordered predecessor).
+fn cycle_error(
+    nodes: &[(NodeInfo, Box<dyn Node>)],
+    preds: &[Vec<usize>],
+    done: &[bool],
+) -> GraphError {
+    let start = (0..nodes.len()).find(|&i| !done[i]).unwrap_or(0);
+    // walk predecessors until a node repeats
+    let mut path = vec![start];
+    let mut cur = start;
+    loop {
+        let Some(&p) = preds[cur].iter().find(|&&p| !done[p]) else {
+            break;
+        };
+        if let Some(pos) = path.iter().position(|&x| x == p) {
+            let mut cycle: Vec<usize> = path[pos..].to_vec();
+            cycle.reverse(); // producers first
+            cycle.push(cycle[0]);
+            return GraphError::CycleWithoutDelay {
+                cycle: cycle.iter().map(|&i| nodes[i].0.id.clone()).collect(),
+            };
+        }
+        path.push(p);
+        cur = p;
+    }
+    GraphError::CycleWithoutDelay {
+        cycle: path.iter().map(|&i| nodes[i].0.id.clone()).collect(),
+    }
+}
