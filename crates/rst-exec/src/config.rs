@@ -20,7 +20,9 @@ pub enum Pacing {
 /// period. Pacing only decides *when* a cycle starts, never what it computes: tick indices and
 /// simulation time always advance by one period per cycle, so every policy leaves the computed
 /// and recorded values unchanged (`Abort` only ends the run earlier).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+///
+/// A scenario's `overrun_policy` spells it `Warn`, `Skip` or `Abort` (serde).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 pub enum OverrunPolicy {
     /// Keep the original schedule (cycle `k` is due at `t0 + k * dt`); a late cycle is followed
     /// at once by the next one, without waiting, until the run is back on schedule. Each overrun
@@ -39,16 +41,30 @@ pub enum OverrunPolicy {
 }
 
 /// How module stages are mapped to threads.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+///
+/// Serde spells it `PerStage` or `Single`; with the cargo feature `clap`, the command line's
+/// `--threads` spells it `per-stage` or `single`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum Threads {
     /// One thread per module instance plus one for the sink (STYLE §2): stages exchange
     /// tick-stamped messages over `crossbeam_channel::bounded(1)` with blocking send and receive.
     /// Arms run in parallel; each thread hand-off costs microseconds.
     #[default]
+    #[cfg_attr(
+        feature = "clap",
+        value(
+            help = "One thread per module and one for the recorder, over bounded channels (STYLE §2)"
+        )
+    )]
     PerStage,
     /// Every module and the sink on the calling thread, in the fixed order arm by arm: command
     /// source, resolver, plant; then the sink. Same semantics and bit-identical results as
     /// `PerStage`, without hand-offs: the fast path for long batch runs.
+    #[cfg_attr(
+        feature = "clap",
+        value(help = "Everything on one thread, same order and bit-identical results")
+    )]
     Single,
 }
 

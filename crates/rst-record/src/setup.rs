@@ -42,29 +42,48 @@ pub struct RecorderSetup {
 /// `/<arm>/resolver`, `/<arm>/events`, `/tf`, `/coordination/error`). `/scene`, `/log` and the
 /// topics of [`crate::McapRecorder::add_topic`] are JSON either way. Both carry the same fields
 /// and values, and [`crate::read`] gives the same JSON values for both (tested).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+///
+/// A scenario's `record.encoding` spells it `Json` or `Protobuf` (serde); with the cargo
+/// feature `clap`, the command line's `--encoding` spells it `json` or `protobuf`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum Encoding {
     /// JSON with a JSON schema (default): human-readable payloads; non-finite numbers become
     /// `null`.
     #[default]
+    #[cfg_attr(
+        feature = "clap",
+        value(help = "JSON with JSON schemas (readable payloads)")
+    )]
     Json,
     /// Protocol buffers with a `FileDescriptorSet` schema: doubles as 8 raw bytes instead of up
     /// to 24 characters of text, no field names in the payload. About a third of the bytes of
     /// JSON before compression, smaller files after it, and a cycle about three times cheaper
     /// to record (`docs/performance.md`). Non-finite numbers keep their IEEE value.
+    #[cfg_attr(
+        feature = "clap",
+        value(help = "Protocol buffers (same content, smaller, cheaper to write)")
+    )]
     Protobuf,
 }
 
 /// How MCAP chunks are compressed. All three are deterministic (single-threaded); they differ
 /// in file size and in the cost of a cycle (`docs/performance.md` has the figures).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+///
+/// A scenario's `record.compression` spells it `Zstd`, `Lz4` or `None` (serde); with the cargo
+/// feature `clap`, the command line's `--compression` spells it `zstd`, `lz4` or `none`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum Compression {
     /// zstd at [`RecorderOptions::zstd_level`] (default): the smallest files.
     #[default]
+    #[cfg_attr(feature = "clap", value(help = "zstd (smallest files)"))]
     Zstd,
     /// LZ4 (frame format, fast mode): larger files, compression several times cheaper.
+    #[cfg_attr(feature = "clap", value(help = "LZ4 (cheaper, larger)"))]
     Lz4,
     /// Uncompressed chunks: the largest files, no compression cost at all.
+    #[cfg_attr(feature = "clap", value(help = "Uncompressed chunks"))]
     None,
 }
 

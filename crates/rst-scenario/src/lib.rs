@@ -11,7 +11,9 @@ pub use modules::{CommandConfig, PlantConfig, ResolverConfig};
 use nalgebra::{Isometry3, Translation3, Vector3};
 use rst_core::source::{self, SourceError};
 use rst_core::JointVec;
+use rst_exec::OverrunPolicy;
 use rst_kinematics::{from_rpy, ArmModel};
+use rst_record::{Compression, Encoding};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -51,18 +53,6 @@ impl PoseFile {
     }
 }
 
-/// What to do when a cycle misses its deadline in `--realtime` mode.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
-pub enum OverrunPolicy {
-    /// Log a warning and go on.
-    #[default]
-    Warn,
-    /// Skip the missed deadlines and wait for the next one.
-    Skip,
-    /// Stop the run with an error.
-    Abort,
-}
-
 /// Recording options as written in the scenario.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -76,12 +66,14 @@ pub struct RecordFile {
     /// Record at all (default true).
     #[serde(default = "yes")]
     pub enabled: bool,
-    /// Encoding of the per-cycle messages (default `Json`).
+    /// Encoding of the per-cycle messages, `Json` (default) or `Protobuf`
+    /// (`docs/recording.md`).
     #[serde(default)]
-    pub encoding: RecordEncoding,
-    /// Compression of the MCAP chunks (default `Zstd`).
+    pub encoding: Encoding,
+    /// Compression of the MCAP chunks, `Zstd` (default), `Lz4` or `None`
+    /// (`docs/recording.md`).
     #[serde(default)]
-    pub compression: RecordCompression,
+    pub compression: Compression,
 }
 
 impl Default for RecordFile {
@@ -90,32 +82,10 @@ impl Default for RecordFile {
             path: None,
             chunk_ms: default_chunk_ms(),
             enabled: true,
-            encoding: RecordEncoding::default(),
-            compression: RecordCompression::default(),
+            encoding: Encoding::default(),
+            compression: Compression::default(),
         }
     }
-}
-
-/// `record.encoding`: how the per-cycle messages are written (`docs/recording.md`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-pub enum RecordEncoding {
-    /// JSON with JSON schemas: readable payloads (default).
-    #[default]
-    Json,
-    /// Protocol buffers: the same content, smaller and about three times cheaper to write.
-    Protobuf,
-}
-
-/// `record.compression`: how MCAP chunks are compressed (`docs/recording.md`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-pub enum RecordCompression {
-    /// zstd: the smallest files (default).
-    #[default]
-    Zstd,
-    /// LZ4: larger files, cheaper to write.
-    Lz4,
-    /// Uncompressed chunks: the largest files, no compression cost.
-    None,
 }
 
 fn default_chunk_ms() -> f64 {
@@ -175,7 +145,7 @@ pub struct ScenarioFile {
     /// Recording options.
     #[serde(default)]
     pub record: RecordFile,
-    /// What `--realtime` does on a missed deadline (default `Warn`).
+    /// What `--realtime` does on a missed deadline: `Warn` (default), `Skip` or `Abort`.
     #[serde(default)]
     pub overrun_policy: OverrunPolicy,
 }

@@ -117,21 +117,21 @@ fn top_level_mistakes_name_the_top_level_field() {
 
 #[test]
 fn record_encoding_and_compression_parse_and_default_to_json_and_zstd() {
-    use rst_scenario::{RecordCompression, RecordEncoding};
+    use rst_record::{Compression, Encoding};
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/errors.ron");
     let plain = Scenario::from_str(&path, &scenario("", &arm(""))).unwrap();
-    assert_eq!(plain.file.record.encoding, RecordEncoding::Json);
-    assert_eq!(plain.file.record.compression, RecordCompression::Zstd);
+    assert_eq!(plain.file.record.encoding, Encoding::Json);
+    assert_eq!(plain.file.record.compression, Compression::Zstd);
     let text = scenario(
         "\n    record: (encoding: Protobuf, compression: Lz4),",
         &arm(""),
     );
     let s = Scenario::from_str(&path, &text).unwrap();
-    assert_eq!(s.file.record.encoding, RecordEncoding::Protobuf);
-    assert_eq!(s.file.record.compression, RecordCompression::Lz4);
+    assert_eq!(s.file.record.encoding, Encoding::Protobuf);
+    assert_eq!(s.file.record.compression, Compression::Lz4);
     let text = scenario("\n    record: (compression: None),", &arm(""));
     let s = Scenario::from_str(&path, &text).unwrap();
-    assert_eq!(s.file.record.compression, RecordCompression::None);
+    assert_eq!(s.file.record.compression, Compression::None);
 }
 
 #[test]
