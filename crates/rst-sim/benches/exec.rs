@@ -23,6 +23,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use rst_core::Diagnostics;
 use rst_exec::{ExecConfig, Executive, NullSink, Threads};
 use rst_record::testing::Discard;
 use rst_record::McapRecorder;
@@ -62,7 +63,13 @@ enum Sink {
 
 /// One run of `ticks` ticks: the seconds `execute` took and the MCAP bytes written.
 fn run_once(s: &Scenario, sink: Sink, threads: Threads, ticks: u64) -> (f64, u64) {
-    let arms = run::build_arms(s).unwrap();
+    // as `rst-sim` does: exact resolver diagnostics only when they are recorded
+    let diagnostics = if sink == Sink::Record {
+        Diagnostics::Exact
+    } else {
+        Diagnostics::Cheap
+    };
+    let arms = run::build_arms_with(s, diagnostics, None).unwrap();
     let mut config = ExecConfig::new(RATE_HZ, ticks);
     config.threads = threads;
     let exec = Executive::new(config, arms).unwrap();

@@ -5,9 +5,11 @@
 //! frame; the Jacobian is linear rows first (see `docs/conventions.md`).
 
 use crate::cli::InspectArgs;
-use crate::UsageError;
+use crate::error::UsageError;
 use anyhow::Context;
-use rst_kinematics::{rpy, ArmModel, JacobianSvd, Kinematics, KinematicsError, RANK_RTOL};
+use rst_kinematics::{
+    rpy, ArmModel, JacobianSvd, Kinematics, KinematicsError, KinematicsStage, RANK_RTOL,
+};
 use serde::Serialize;
 use std::io::Write;
 use std::process::ExitCode;
@@ -122,12 +124,26 @@ impl Resolution {
         let state = rst_core::JointState::at_rest(rst_core::JointVec::from_row_slice(q_rad));
         let mut out = rst_core::JointCommand::zeros(model.dof());
         let tick = rst_core::Tick::new(0, 0.08);
+        let mut kinematics = rst_core::PoseJacobian::zeros(model.dof());
+        rst_core::StateKinematics::step(
+            &mut KinematicsStage::new(model),
+            &tick,
+            &state,
+            &mut kinematics,
+        )
+        .context("the kinematics of the pose")?;
+        // what a recorder would show: the exact extreme singular values
+        resolver.set_diagnostics(rst_core::Diagnostics::Exact);
         resolver.start(&tick).context("starting the resolver")?;
+        let input = rst_core::ResolverInput {
+            command: &cmd,
+            sensed: &state,
+            kinematics: &kinematics,
+        };
         resolver
-            .step(&tick, &cmd, &state, &mut out)
+            .step(&tick, &input, &mut out)
             .context("resolving the twist")?;
-        let jac = rst_kinematics::jacobian(model, q_rad)?;
-        let achieved = jac * &out.qd;
+        let achieved = &kinematics.jac_por_in_base * &out.qd;
         let d = &out.diagnostics;
         Ok(Self {
             resolver: resolver_ron.to_string(),

@@ -2,11 +2,13 @@
 #![warn(missing_docs)]
 
 pub mod cli;
+mod error;
 pub mod inspect;
 pub mod run;
 pub mod validate;
 
 pub use cli::{Cli, Command};
+pub use error::UsageError;
 
 /// `rst-sim export-urdf MODEL -o ARM.urdf`: write a URDF of any rst model.
 fn export_urdf(args: &cli::ExportUrdfArgs, out: &mut dyn Write) -> anyhow::Result<ExitCode> {
@@ -47,11 +49,6 @@ fn recover(args: &cli::RecoverArgs, out: &mut dyn Write) -> anyhow::Result<ExitC
 
 use std::io::Write;
 use std::process::ExitCode;
-
-/// A mistake in the command line that clap cannot see (it needs the model): exit code 2.
-#[derive(Debug, thiserror::Error)]
-#[error("{0}")]
-pub struct UsageError(pub String);
 
 /// The process exit code for an error returned by [`execute`]: the code of a
 /// [`run::RunFailure`] (3 not arrived, 4 module failure, 5 write failure, 6 overrun, 130

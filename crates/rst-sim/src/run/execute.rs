@@ -1,0 +1,238 @@
+//! The run itself ([`run`]): build every module of a loaded scenario, open the recorder, run
+//! the executive (on a thread of its own under a progress bar, when asked) and collect what it
+//! produced.
+
+use super::fault::{self, Fault};
+use super::options::{Output, RunOptions};
+use super::outcome::{ExitKind, RunFailure, RunResult};
+use super::sink::{record_error_text, recorder_options, recorder_setup, RunSink};
+use crate::error::UsageError;
+use anyhow::Context;
+use rst_core::Diagnostics;
+use rst_exec::{ArmModules, ExecConfig, Executive, Pacing, RunOutcome};
+use rst_record::McapRecorder;
+use rst_scenario::{modules, Scenario};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
+
+/// Run a loaded scenario with `options`: build its modules, record (where
+/// [`RunOptions::output`] says) and run it to its end.
+///
+/// Errors before the first cycle are returned: a [`UsageError`] for an invalid option or a
+/// module that does not build, a [`RunFailure`] of kind [`ExitKind::Write`] for an output file
+/// that cannot be created. How the run itself ended (arrived, a module error, a write failure,
+/// cancelled) is in the result: [`super::outcome::failure`] turns it into an exit code.
+///
+/// Recording asks every resolver for exact diagnostics ([`Diagnostics::Exact`]: the recorded
+/// smallest singular value and condition number); a run without recording leaves them cheap.
+pub fn run(mut scenario: Scenario, options: &RunOptions) -> anyhow::Result<RunResult> {
+    if let Some(seed) = options.seed {
+        scenario.seed = seed;
+    }
+    if let Some(d) = options.duration_s {
+        if !(d.is_finite() && d > 0.0) {
+            return Err(UsageError(format!(
+                "duration {d} s: must be a positive number of seconds"
+            ))
+            .into());
+        }
+        scenario.duration_s = d;
+    }
+    if let Some(e) = options.encoding {
+        scenario.file.record.encoding = e;
+    }
+    if let Some(c) = options.compression {
+        scenario.file.record.compression = c;
+    }
+    let output = output_path(&scenario, &options.output);
+    let diagnostics = if output.is_some() {
+        Diagnostics::Exact
+    } else {
+        Diagnostics::Cheap
+    };
+    let arms = build_arms_with(&scenario, diagnostics, options.fault)
+        .map_err(|e| UsageError(format!("{e:#}")))?;
+    let recorder = match &output {
+        None => None,
+        Some(out) => Some(open_recorder(&scenario, out, options.fault)?),
+    };
+    let mut config = ExecConfig::for_duration(1.0 / scenario.dt_s, scenario.duration_s)
+        .map_err(|e| UsageError(e.to_string()))?;
+    config.stop_when_all_terminal = scenario.file.stop_when_done;
+    config.threads = options.threads;
+    if options.realtime {
+        config.pacing = Pacing::Realtime {
+            policy: scenario.file.overrun_policy,
+        };
+    }
+    let mut sink = RunSink::new(&scenario, recorder, output);
+    if let Some(path) = &options.tick_log {
+        let log = std::fs::File::create(path)
+            .with_context(|| format!("creating the tick log {}", path.display()))?;
+        sink = sink.with_tick_log(log);
+    }
+    let max_ticks = config.max_ticks;
+    let mut exec = Executive::new(config, arms).map_err(|e| UsageError(e.to_string()))?;
+    if let Some(cancel) = &options.cancel {
+        exec = exec.with_cancel_flag(cancel.clone());
+    }
+    let outcome = if options.progress {
+        execute_with_progress(exec, &mut sink, max_ticks)
+            .context("cannot start the executive thread")?
+    } else {
+        exec.execute(&mut sink)
+    };
+    Ok(RunResult {
+        summary: sink.take_summary(&outcome.report),
+        report: outcome.report,
+        output: sink.output().cloned(),
+        record_report: sink.record_report.take(),
+        error: outcome.error,
+        record_error: sink.take_record_error(),
+    })
+}
+
+/// Create `out` (and its folder) and start recording `scenario` into it; every failure is a
+/// [`RunFailure`] of kind [`ExitKind::Write`].
+fn open_recorder(
+    scenario: &Scenario,
+    out: &Path,
+    fault: Option<Fault>,
+) -> Result<McapRecorder<Box<dyn super::sink::WriteSeek>>, RunFailure> {
+    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| RunFailure {
+            kind: ExitKind::Write,
+            message: match dir.ancestors().find(|a| a.is_file()) {
+                Some(file) => format!(
+                    "cannot create the output folder {}: {} is a file",
+                    dir.display(),
+                    file.display()
+                ),
+                None => format!("cannot create the output folder {}: {e}", dir.display()),
+            },
+        })?;
+    }
+    let file = std::fs::File::create(out).map_err(|e| RunFailure {
+        kind: ExitKind::Write,
+        message: format!("cannot create the output file {}: {e}", out.display()),
+    })?;
+    let writer = fault::writer(fault, std::io::BufWriter::new(file));
+    McapRecorder::new(
+        writer,
+        &recorder_setup(scenario),
+        &recorder_options(scenario),
+    )
+    .map_err(|e| RunFailure {
+        kind: ExitKind::Write,
+        message: format!(
+            "cannot start recording to {}: {}",
+            out.display(),
+            record_error_text(&e)
+        ),
+    })
+}
+
+/// Build the modules of every arm of a loaded scenario, each resolver with the trait's default
+/// diagnostics ([`Diagnostics::Cheap`]); see [`build_arms_with`].
+pub fn build_arms(s: &Scenario) -> anyhow::Result<Vec<ArmModules>> {
+    build_arms_with(s, Diagnostics::Cheap, None)
+}
+
+/// Build the modules of every arm of a loaded scenario, each resolver asked for `diagnostics`
+/// (a caller that records them asks for [`Diagnostics::Exact`]), the first arm's resolver with
+/// `fault`, if it is one of a resolver.
+pub fn build_arms_with(
+    s: &Scenario,
+    diagnostics: Diagnostics,
+    fault: Option<Fault>,
+) -> anyhow::Result<Vec<ArmModules>> {
+    let dir = s.dir();
+    s.arms
+        .iter()
+        .enumerate()
+        .map(|(i, a)| {
+            let ctx =
+                |role: &str| format!("{}: arm `{}`: building the {role}", s.path.display(), a.id);
+            let source = modules::build_command(a, &dir)
+                .map_err(anyhow::Error::new)
+                .with_context(|| ctx("command source"))?;
+            let mut resolver = modules::build_resolver(a)
+                .map_err(anyhow::Error::new)
+                .with_context(|| ctx("resolver"))?;
+            resolver.set_diagnostics(diagnostics);
+            if let (0, Some(f)) = (i, fault) {
+                resolver = f.wrap_resolver(resolver);
+            }
+            let plant = modules::build_plant(a, s.seed, i as u32)
+                .map_err(anyhow::Error::new)
+                .with_context(|| ctx("plant"))?;
+            // INTEGRATE: the arm's kinematics stage (rst_scenario::modules' builder for it)
+            // goes into `ArmModules` here.
+            Ok(ArmModules::new(
+                a.id.clone(),
+                a.model.dof(),
+                source,
+                resolver,
+                plant,
+            ))
+        })
+        .collect()
+}
+
+/// Wall time after which a run shows its progress bar.
+const PROGRESS_AFTER: std::time::Duration = std::time::Duration::from_secs(1);
+
+/// Run `exec` on a thread of its own while this thread draws a progress bar on stderr from the
+/// executive's progress counter, once the run has lasted [`PROGRESS_AFTER`]; the bar is cleared
+/// at the end. Drawing here, not in the sink, keeps terminal output off the stage threads
+/// (whose writes to stderr would wait for `main`'s lock on it) and off the cycle's path.
+fn execute_with_progress(
+    exec: Executive,
+    sink: &mut RunSink,
+    max_ticks: u64,
+) -> std::io::Result<RunOutcome> {
+    let counter = Arc::new(AtomicU64::new(0));
+    let exec = exec.with_progress_counter(counter.clone());
+    let started = std::time::Instant::now();
+    std::thread::scope(|scope| {
+        let run = std::thread::Builder::new()
+            .name("rst-executive".into())
+            .spawn_scoped(scope, move || exec.execute(sink))?;
+        let mut bar: Option<indicatif::ProgressBar> = None;
+        while !run.is_finished() {
+            std::thread::sleep(std::time::Duration::from_millis(50));
+            if bar.is_none() && started.elapsed() >= PROGRESS_AFTER {
+                let b = indicatif::ProgressBar::new(max_ticks).with_elapsed(started.elapsed());
+                b.set_style(
+                    indicatif::ProgressStyle::with_template(
+                        "{spinner} [{elapsed_precise}] {bar:40} {pos}/{len} cycles",
+                    )
+                    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+                );
+                bar = Some(b);
+            }
+            if let Some(b) = &bar {
+                b.set_position(counter.load(Ordering::Relaxed));
+            }
+        }
+        if let Some(b) = bar {
+            b.finish_and_clear();
+        }
+        Ok(run.join())
+    })
+    .map(|joined| match joined {
+        Ok(outcome) => outcome,
+        // the executive catches module and sink panics; anything else is a bug: re-raise it
+        Err(panic) => std::panic::resume_unwind(panic),
+    })
+}
+
+/// The file a run of `scenario` records to under `output`, if any.
+fn output_path(scenario: &Scenario, output: &Output) -> Option<PathBuf> {
+    match output {
+        Output::FromScenario => scenario.record_path.clone(),
+        Output::File(path) => Some(path.clone()),
+        Output::None => None,
+    }
+}
