@@ -9,9 +9,10 @@
 //!
 //! `cargo run --release -p rst-report --example explore -- [N] [WORK_DIR]`
 
+use rst_report::claims::{self, rule_row};
 use rst_report::jobs::{run_all, Edit, RunSpec};
 use rst_report::metrics;
-use rst_report::report::{self, rule_row, CLAIM_H_ROTATION_DEG, PERFORM_THRESHOLD};
+use rst_report::specs::{self, CLAIM_H_ROTATION_DEG, PERFORM_THRESHOLD};
 
 /// xorshift64*: a small deterministic generator (no seeding from the clock).
 struct Rng(u64);
@@ -75,7 +76,7 @@ fn main() -> anyhow::Result<()> {
             }
             specs.push(RunSpec::variant(
                 &format!("c{c:03}_run{}", k + 1),
-                root.join(report::PAPER_RUNS[0].1),
+                root.join(specs::PAPER_RUNS[0].1),
                 edits,
             ));
         }
@@ -85,7 +86,7 @@ fn main() -> anyhow::Result<()> {
         }));
         specs.push(RunSpec::variant(
             &format!("c{c:03}_run4"),
-            root.join(report::PAPER_RUNS[0].1),
+            root.join(specs::PAPER_RUNS[0].1),
             edits,
         ));
         candidates.push((q0, d));
@@ -121,7 +122,7 @@ fn main() -> anyhow::Result<()> {
             .iter()
             .map(|a| a.rate_scale.iter().filter(|&&s| s < 1.0).count())
             .sum();
-        let share = report::pitch_share(&report::null_at(model, &arms[0].q[0])?);
+        let share = claims::pitch_share(&claims::null_at(model, &arms[0].q[0])?);
         if stops > 0 || scaled > 0 || margin.to_degrees() < 10.0 || share < 0.05 {
             rejected_limits += 1;
             continue;

@@ -1,14 +1,15 @@
 //! The runs of the reproduction: scenario files as they are, or variants of them (another
-//! weighting, an added rotation, another plant), run in-process through `rst-sim`'s run path
-//! (executive, MCAP recorder, summary) on every core.
+//! weighting, an added rotation, another plant), run in-process through `rst-sim`'s library
+//! run function ([`rst_sim::run::run`]: executive, MCAP recorder, summary) on every core.
 
 use anyhow::{bail, Context};
+use rst_exec::Threads;
 use rst_resolve::Weighting;
 use rst_scenario::{CommandConfig, PlantConfig, ResolverConfig, Scenario, ScenarioFile};
-use rst_sim::run::{self, RunArgs, RunSummary, ThreadsArg};
+use rst_sim::run::{self, Output, RunOptions, RunSummary};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use std::sync::{Arc, Mutex};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
 
 /// One change applied to every arm of a scenario file to make a variant.
 #[derive(Clone, Debug, PartialEq)]
@@ -168,31 +169,17 @@ pub fn run_one(spec: &RunSpec, work_dir: &Path) -> anyhow::Result<Finished> {
         path
     };
     let mcap = work_dir.join(format!("{}.mcap", spec.name));
-    let args = RunArgs {
-        scenario: Some(scenario_path.clone()),
-        output: Some(mcap.clone()),
-        realtime: false,
-        seed: None,
-        duration: None,
-        quiet: true,
-        no_record: false,
-        encoding: None,
-        compression: None,
-        threads: ThreadsArg::Single,
-        inject_fault: None,
+    let context = || format!("run `{}` ({})", spec.name, scenario_path.display());
+    let scenario = Scenario::load(&scenario_path).with_context(context)?;
+    let options = RunOptions {
+        output: Output::File(mcap.clone()),
+        threads: Threads::Single,
+        ..RunOptions::default()
     };
-    let result = run::run_scenario(
-        &args,
-        &scenario_path,
-        Arc::new(AtomicBool::new(false)),
-        false,
-    )
-    .with_context(|| format!("run `{}` ({})", spec.name, scenario_path.display()))?;
+    let result = run::run(scenario.clone(), &options).with_context(context)?;
     if let Some(f) = run::failure(&result) {
-        bail!("run `{}` ({}): {f}", spec.name, scenario_path.display());
+        bail!("{}: {f}", context());
     }
-    let scenario = Scenario::load(&scenario_path)
-        .with_context(|| format!("loading {}", scenario_path.display()))?;
     Ok(Finished {
         spec: spec.clone(),
         scenario_path,

@@ -1,13 +1,16 @@
 #![doc = include_str!("../README.md")]
 #![warn(missing_docs)]
 
+pub mod claims;
 pub mod data;
+pub mod evidence;
 pub mod figures;
 pub mod jobs;
 pub mod metrics;
 pub mod plots;
-pub mod report;
+pub mod specs;
 pub mod template;
+pub mod write;
 
 use std::path::{Path, PathBuf};
 

@@ -3,7 +3,9 @@
 
 use anyhow::Context;
 use clap::Parser;
-use rst_report::report::{self, Evidence, Outputs};
+use rst_report::evidence::Evidence;
+use rst_report::write::Outputs;
+use rst_report::{claims, specs, write};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -38,7 +40,7 @@ fn main() -> anyhow::Result<()> {
             .map(|n| n.get())
             .unwrap_or(1)
     });
-    let specs = report::specs(&root, true);
+    let specs = specs::specs(&root, true);
     eprintln!(
         "rst-report: {} runs on {threads} threads into {}",
         specs.len(),
@@ -49,7 +51,7 @@ fn main() -> anyhow::Result<()> {
         "rst-report: runs done in {:.1} s, analysing",
         started.elapsed().as_secs_f64()
     );
-    let results = report::analyse(&ev)?;
+    let results = claims::analyse(&ev)?;
     let out = Outputs {
         dir: args.out.unwrap_or_else(|| root.join("docs/reproduction")),
         doc: Some(
@@ -58,7 +60,7 @@ fn main() -> anyhow::Result<()> {
         ),
         template: rst_report::TEMPLATE.to_string(),
     };
-    let written = report::write(&ev, &results, &out).context("writing the report")?;
+    let written = write::write(&ev, &results, &out).context("writing the report")?;
     for p in &written {
         println!("{}", p.display());
     }

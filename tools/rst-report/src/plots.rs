@@ -2,10 +2,11 @@
 //! [`Results`]: Figures 6 to 9 of the paper, the POR path comparison of claim a, the weight
 //! sweep of claim e and the rotation variant of claim h.
 
+use crate::claims::{pyr_history_deg, Results};
 use crate::data::ArmSeries;
+use crate::evidence::Evidence;
 use crate::figures::{Figure, LegendAt, Marker, Panel, Series};
 use crate::metrics;
-use crate::report::{pyr_history_deg, Evidence, Results};
 use nalgebra::Vector3;
 use plotters::style::RGBColor;
 

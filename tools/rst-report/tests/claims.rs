@@ -7,7 +7,9 @@
 //! the maneuver that changes the verdict also makes this test fail until the document is
 //! updated.
 
-use rst_report::report::{self, Evidence, Results};
+use rst_report::claims::{self, Results};
+use rst_report::evidence::Evidence;
+use rst_report::specs;
 use rst_scenario::{ResolverConfig, ScenarioFile};
 use std::sync::OnceLock;
 
@@ -16,10 +18,10 @@ fn evidence() -> &'static (Evidence, Results) {
     CELL.get_or_init(|| {
         let root = rst_report::repo_root();
         let work = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("rst-report-claims");
-        let specs = report::specs(&root, false);
+        let specs = specs::specs(&root, false);
         let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
         let ev = Evidence::collect(&specs, &work, threads).expect("the runs of claims a to d");
-        let results = report::analyse(&ev).expect("the analysis");
+        let results = claims::analyse(&ev).expect("the analysis");
         (ev, results)
     })
 }
@@ -135,9 +137,9 @@ fn runs_share_dual_arm_setup_except_the_weighting() {
         let text = std::fs::read_to_string(root.join(rel)).unwrap();
         rst_core::source::from_ron_str(rel, &text).unwrap()
     };
-    let run5 = load(report::PAPER_RUNS[4].1);
+    let run5 = load(specs::PAPER_RUNS[4].1);
     let reference = &run5.arms[0];
-    for (name, rel) in &report::PAPER_RUNS[..4] {
+    for (name, rel) in &specs::PAPER_RUNS[..4] {
         let f = load(rel);
         assert_eq!(f.rate_hz, run5.rate_hz, "{name}");
         assert_eq!(f.seed, run5.seed, "{name}");
