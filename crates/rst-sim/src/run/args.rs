@@ -60,7 +60,7 @@ pub struct RunArgs {
 }
 
 /// The environment variable that names a tick log file (see
-/// [`RunSink::with_tick_log`](super::sink::RunSink::with_tick_log)): for tests that kill
+/// [`RunSink::with_tick_log`](super::RunSink::with_tick_log)): for tests that kill
 /// `rst-sim` and need to know which cycles it had recorded.
 pub const TICK_LOG_ENV: &str = "RST_SIM_TICK_LOG";
 

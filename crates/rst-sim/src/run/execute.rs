@@ -22,7 +22,7 @@ use std::sync::Arc;
 /// Errors before the first cycle are returned: a [`UsageError`] for an invalid option or a
 /// module that does not build, a [`RunFailure`] of kind [`ExitKind::Write`] for an output file
 /// that cannot be created. How the run itself ended (arrived, a module error, a write failure,
-/// cancelled) is in the result: [`super::outcome::failure`] turns it into an exit code.
+/// cancelled) is in the result: [`failure`](super::failure) turns it into an exit code.
 ///
 /// Recording asks every resolver for exact diagnostics ([`Diagnostics::Exact`]: the recorded
 /// smallest singular value and condition number); a run without recording leaves them cheap.

@@ -1,5 +1,5 @@
 //! The options of a run ([`RunOptions`]), what the command line's flags and library callers
-//! (such as `rst-report`) ask of [`run`](super::execute::run).
+//! (such as `rst-report`) ask of [`run`](super::run).
 
 use super::fault::Fault;
 use rst_exec::Threads;
@@ -48,6 +48,6 @@ pub struct RunOptions {
     /// A fault to inject (tests of the failure paths).
     pub fault: Option<Fault>,
     /// A file to which the index of every recorded cycle is appended (see
-    /// [`RunSink::with_tick_log`](super::sink::RunSink::with_tick_log)).
+    /// [`RunSink::with_tick_log`](super::RunSink::with_tick_log)).
     pub tick_log: Option<PathBuf>,
 }

@@ -290,7 +290,7 @@ impl CycleSink for RunSink {
                 self.record_error = Some(message.clone());
                 return Err(SinkError::failed(message));
             }
-            Some(Ok(())) => true,
+            Some(Ok(_)) => true,
             None => false,
         };
         self.update_stats(tick, arms, recorded);
