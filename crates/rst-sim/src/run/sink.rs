@@ -41,11 +41,18 @@ struct ArmStats {
 
 impl ArmStats {
     /// Actual POR position and attitude error to the last goal at the last cycle's actual
-    /// angles (`prev_q`), from the same forward kinematics and [`pose_error`] as every cycle.
-    fn final_error(&mut self) -> Option<(f64, f64)> {
+    /// angles (`prev_q`): with the recorder's POR pose in `base` of that cycle (`recorded`)
+    /// when it recorded it, else from forward kinematics of its own (the same pose).
+    fn final_error(&mut self, recorded: Option<Isometry3<f64>>) -> Option<(f64, f64)> {
         let goal = self.goal?;
-        self.kin.update_fk(&self.model, &self.prev_q).ok()?;
-        let e = pose_error(&goal, self.kin.base_from_por());
+        let base_from_por = match recorded {
+            Some(pose) => pose,
+            None => {
+                self.kin.update_fk(&self.model, &self.prev_q).ok()?;
+                *self.kin.base_from_por()
+            }
+        };
+        let e = pose_error(&goal, &base_from_por);
         Some((e.fixed_rows::<3>(0).norm(), e.fixed_rows::<3>(3).norm()))
     }
 }
@@ -85,6 +92,8 @@ pub struct RunSink {
     seed: u64,
     rate_hz: f64,
     record_error: Option<String>,
+    /// The recorder recorded the last cycle (and holds its poses).
+    last_recorded: bool,
     /// Set by `finish`.
     pub summary: Option<RunSummary>,
     /// What the recorder wrote, after `finish`.
@@ -129,6 +138,7 @@ impl RunSink {
             seed: scenario.seed,
             rate_hz: 1.0 / scenario.dt_s,
             record_error: None,
+            last_recorded: false,
             summary: None,
             record_report: None,
         }
@@ -243,6 +253,7 @@ impl RunSink {
             }
         });
         let dt_s = self.dt_s;
+        let recorder = self.recorder.as_ref().filter(|_| self.last_recorded);
         RunSummary {
             scenario: self.name.clone(),
             seed: self.seed,
@@ -254,8 +265,11 @@ impl RunSink {
                 .arms
                 .iter_mut()
                 .zip(&report.arms)
-                .map(|(s, r)| {
-                    let final_error = s.final_error();
+                .enumerate()
+                .map(|(i, (s, r))| {
+                    // INTEGRATE: `McapRecorder::base_from_por(arm)` comes with rst-record's
+                    // recorder split, as `world_from_por` does.
+                    let final_error = s.final_error(recorder.and_then(|rec| rec.base_from_por(i)));
                     ArmSummary {
                         id: r.id.clone(),
                         status: s.status.as_str().to_string(),
@@ -285,6 +299,7 @@ impl CycleSink for RunSink {
         let recorded = match self.recorder.as_mut().map(|r| r.record(tick, arms)) {
             Some(Err(e)) => {
                 // the statistics still count this cycle (from their own kinematics)
+                self.last_recorded = false;
                 self.update_stats(tick, arms, false);
                 let message = self.write_error_message(&e);
                 self.record_error = Some(message.clone());
@@ -293,6 +308,7 @@ impl CycleSink for RunSink {
             Some(Ok(_)) => true,
             None => false,
         };
+        self.last_recorded = recorded;
         self.update_stats(tick, arms, recorded);
         if let Some(log) = self.tick_log.as_mut() {
             writeln!(log, "{}", tick.index).map_err(SinkError::Io)?;
