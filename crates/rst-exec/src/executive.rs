@@ -9,7 +9,7 @@ use crate::graph::{Graph, GraphBuilder};
 use crate::node::{AnyMsg, Outputs};
 use crate::report::{ArmReport, EndReason, RunReport};
 use crate::{ArmInfo, CycleSink, ExecConfig, ExecError, RunInfo, SinkPhase, Threads, TimingReport};
-use rst_core::{Diagnostics, Tick};
+use rst_core::Tick;
 use std::sync::atomic::{AtomicBool, AtomicU64};
 use std::sync::Arc;
 
@@ -173,8 +173,8 @@ impl Executive {
         self.execute(sink).into_result()
     }
 
-    /// Run to the end: sink `start`; every node's `set_diagnostics` (`Exact` when the sink
-    /// records) and `start` (in execution order); the initial values of the feedback outputs;
+    /// Run to the end: sink `start`; every node's `set_diagnostics` (what
+    /// [`CycleSink::diagnostics`] asks for) and `start` (in execution order); the initial values of the feedback outputs;
     /// the tick loop; every started node's `stop` (same order); sink `finish` with the report.
     /// The first failure stops the loop; failures are ranked by tick, then by the order the
     /// nodes were added to the graph, then the sink, so the error reported does not depend on
@@ -192,11 +192,7 @@ impl Executive {
             Err(f) => failures.push(sink_failure(SinkPhase::Start, 0, f)),
         }
         if failures.is_empty() {
-            let diagnostics = if records {
-                Diagnostics::Exact
-            } else {
-                Diagnostics::Cheap
-            };
+            let diagnostics = sink.diagnostics();
             let tick0 = Tick::new(0, dt_s);
             for (i, n) in self.graph.nodes.iter_mut().enumerate() {
                 n.node.set_diagnostics(diagnostics);

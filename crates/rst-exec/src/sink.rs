@@ -1,7 +1,7 @@
 //! The recorder interface of the executive: a [`CycleSink`] receives every complete cycle.
 
 use crate::{RunReport, SinkError};
-use rst_core::{ArmCycle, Tick};
+use rst_core::{ArmCycle, Diagnostics, Tick};
 
 /// What a sink learns before tick 0.
 #[derive(Clone, Debug, PartialEq)]
@@ -57,6 +57,18 @@ pub trait CycleSink: Send {
     /// calls `cycle` (`start` and `finish` are still called).
     fn records(&self) -> bool {
         true
+    }
+
+    /// Which diagnostics the sink needs from the nodes (the executive passes it to every
+    /// node's `set_diagnostics` before start): by default exact ones when the sink records
+    /// cycles. A sink that reads cycles without keeping the diagnostics (run statistics only)
+    /// says [`Diagnostics::Cheap`], so that resolvers skip what nobody reads.
+    fn diagnostics(&self) -> Diagnostics {
+        if self.records() {
+            Diagnostics::Exact
+        } else {
+            Diagnostics::Cheap
+        }
     }
 }
 

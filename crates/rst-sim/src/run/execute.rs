@@ -167,11 +167,10 @@ pub fn build_arms_with(
             let plant = modules::build_plant(a, s.seed, i as u32)
                 .map_err(anyhow::Error::new)
                 .with_context(|| ctx("plant"))?;
-            // INTEGRATE: the arm's kinematics stage (rst_scenario::modules' builder for it)
-            // goes into `ArmModules` here.
             Ok(ArmModules::new(
                 a.id.clone(),
                 a.model.dof(),
+                modules::build_kinematics(a),
                 source,
                 resolver,
                 plant,

@@ -340,6 +340,15 @@ impl CycleSink for RunSink {
         // statistics need every cycle even without a file
         true
     }
+
+    fn diagnostics(&self) -> rst_core::Diagnostics {
+        // the file gets the exact singular values; the statistics read none of them
+        if self.recorder.is_some() {
+            rst_core::Diagnostics::Exact
+        } else {
+            rst_core::Diagnostics::Cheap
+        }
+    }
 }
 
 /// A recorder error without the writer's placeholder name (`<writer>`): the i/o cause alone.
