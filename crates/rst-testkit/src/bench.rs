@@ -41,7 +41,8 @@ pub fn bench_resolver_cycle(
         group.bench_function(format!("{name}/{arm_name}"), |b| {
             b.iter(|| {
                 k = (k + 1) % states.len();
-                crate::resolver_suite::legacy_step(&mut *resolver, &tick, black_box(&cmd), black_box(&states[k]), &mut out)
+                resolver
+                    .step(&tick, black_box(&cmd), black_box(&states[k]), &mut out)
                     .expect("bench step");
                 black_box(out.qd[0])
             })
@@ -49,4 +50,3 @@ pub fn bench_resolver_cycle(
     }
     group.finish();
 }
-

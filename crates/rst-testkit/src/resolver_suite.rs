@@ -181,7 +181,7 @@ fn step(
         ..TaskCommand::default()
     };
     let mut out = JointCommand::zeros(arm.dof());
-    legacy_step(&mut *r, &Tick::new(0, 0.08), &cmd, &state, &mut out)
+    r.step(&Tick::new(0, 0.08), &cmd, &state, &mut out)
         .unwrap_or_else(|e| panic!("{}: step failed at q = {q:?}: {e}", arm.name()));
     out
 }
@@ -449,7 +449,7 @@ pub fn diagnostics_filled(make: Factory, opts: &SuiteOptions) {
             d.at_stop.fill(true);
             d.reasons = Reasons(u32::MAX);
             out.qd.fill(f64::NAN);
-            legacy_step(&mut *r, &Tick::new(0, 0.08), &cmd, &state, &mut out)
+            r.step(&Tick::new(0, 0.08), &cmd, &state, &mut out)
                 .expect("step");
             let d = &out.diagnostics;
             assert_finite_command(&arm, q, &out);
@@ -630,7 +630,7 @@ pub fn dof_mismatch_is_an_error(make: Factory, _opts: &SuiteOptions) {
     let cmd = TaskCommand::default();
     let mut out = JointCommand::zeros(7);
     let wrong = JointState::zeros(6);
-    match legacy_step(&mut *r, &Tick::new(0, 0.08), &cmd, &wrong, &mut out) {
+    match r.step(&Tick::new(0, 0.08), &cmd, &wrong, &mut out) {
         Err(ModuleError::DofMismatch {
             expected: 7,
             got: 6,
@@ -638,7 +638,7 @@ pub fn dof_mismatch_is_an_error(make: Factory, _opts: &SuiteOptions) {
         other => panic!("expected a dof mismatch for a 6-joint state, got {other:?}"),
     }
     let mut short = JointCommand::zeros(8);
-    match legacy_step(&mut *r, &Tick::new(0, 0.08), &cmd, &JointState::zeros(7), &mut short) {
+    match r.step(&Tick::new(0, 0.08), &cmd, &JointState::zeros(7), &mut short) {
         Err(ModuleError::DofMismatch {
             expected: 7,
             got: 8,
@@ -707,7 +707,7 @@ pub fn allocation_free(make: Factory, _opts: &SuiteOptions) {
         let (result, count) = crate::alloc::count_allocations(|| {
             for s in &states {
                 for c in &cmds {
-                    legacy_step(&mut *r, &tick, c, s, &mut out)?;
+                    r.step(&tick, c, s, &mut out)?;
                 }
             }
             Ok::<(), ModuleError>(())
@@ -787,7 +787,7 @@ pub fn stress_k1607(make: Factory, count: usize) -> usize {
                 mask,
                 ..TaskCommand::default()
             };
-            legacy_step(&mut *r, &tick, &cmd, &state, &mut out)
+            r.step(&tick, &cmd, &state, &mut out)
                 .unwrap_or_else(|e| panic!("step failed at q = {q:?}: {e}"));
             assert_finite_command(&arm, &q, &out);
             for (v, lim) in out.qd.iter().zip(&limits) {
@@ -828,25 +828,4 @@ pub fn run_all(make: Factory, opts: &SuiteOptions) {
     non_finite_input(make, opts);
     dof_mismatch_is_an_error(make, opts);
     deterministic(make, opts);
-}
-
-/// TEMPORARY (integration): the old resolver step signature with a zero kinematics input.
-#[allow(dead_code)]
-pub(crate) fn legacy_step(
-    r: &mut dyn rst_core::Resolver,
-    tick: &rst_core::Tick,
-    command: &rst_core::TaskCommand,
-    sensed: &rst_core::JointState,
-    out: &mut rst_core::JointCommand,
-) -> Result<(), rst_core::ModuleError> {
-    let kinematics = rst_core::PoseJacobian::zeros(sensed.dof());
-    r.step(
-        tick,
-        &rst_core::ResolverInput {
-            command,
-            sensed,
-            kinematics: &kinematics,
-        },
-        out,
-    )
 }
