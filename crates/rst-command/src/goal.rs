@@ -5,10 +5,10 @@ use crate::profile::{next_speed, Limits, Phase};
 use crate::spec::{invalid, positive, PoseSpec};
 use nalgebra::{Isometry3, Vector3};
 use rst_core::{
-    CommandSource, CommandStatus, JointState, Module, ModuleError, TaskCommand, TaskMask, Tick,
-    Twist,
+    CommandSource, CommandStatus, JointState, Module, ModuleError, PoseJacobian, TaskCommand,
+    TaskMask, Tick, Twist,
 };
-use rst_kinematics::{pose_error, ArmModel, Kinematics, KinematicsError};
+use rst_kinematics::{pose_error, ArmModel, KinematicsError};
 use serde::{Deserialize, Serialize};
 
 /// Time comparisons (stall time) allow this much rounding of `tick.t_s` \[s\].
@@ -247,13 +247,14 @@ struct GoalState {
 /// Goal-oriented command source: each cycle, from the sensed POR pose, the paper's Eq. 10
 /// `V_c = unit(R_f - R_o) v` and Eq. 9 `Omega_c = u^T [T_o] omega` (see [`crate::law`]), with
 /// speeds `v`, `omega` from the accel / cruise / decel profile of [`crate::profile`]; goal
-/// capture, stall detection, and a list of goals for waypoints. Allocation-free after
-/// construction.
+/// capture, stall detection, and a list of goals for waypoints. The sensed POR pose is the
+/// step's `kinematics.base_from_por` (computed once per cycle by the arm's kinematics stage);
+/// the source runs no forward kinematics of its own. Allocation-free after construction.
 #[derive(Clone, Debug)]
 pub struct GoalOriented {
     kind: &'static str,
-    model: ArmModel,
-    kin: Kinematics,
+    /// Joints of the arm the source was built for.
+    dof: usize,
     goals: Vec<Isometry3<f64>>,
     motion: Motion,
     index: usize,
@@ -292,8 +293,7 @@ impl GoalOriented {
     ) -> Self {
         Self {
             kind,
-            model: model.clone(),
-            kin: Kinematics::new(model),
+            dof: model.dof(),
             goals,
             motion,
             index: 0,
@@ -324,21 +324,41 @@ impl GoalOriented {
         self.terminal = None;
     }
 
-    fn sensed_error(&mut self, q: &[f64]) -> Result<(Vector3<f64>, Vector3<f64>), ModuleError> {
-        self.kin.update_fk(&self.model, q).map_err(|e| match e {
-            KinematicsError::DofMismatch { expected, got } => {
-                ModuleError::DofMismatch { expected, got }
-            }
-            other => ModuleError::Failed {
-                kind: self.kind,
-                message: format!("sensed joint state: {other}"),
-            },
-        })?;
-        let e = pose_error(&self.goals[self.index], self.kin.base_from_por());
-        Ok((
+    /// Position and rotation-vector error, goal minus sensed, in `base` \[m\], \[rad\].
+    fn sensed_error(&self, base_from_por: &Isometry3<f64>) -> (Vector3<f64>, Vector3<f64>) {
+        let e = pose_error(&self.goals[self.index], base_from_por);
+        (
             Vector3::new(e[0], e[1], e[2]),
             Vector3::new(e[3], e[4], e[5]),
-        ))
+        )
+    }
+
+    /// The sizes of the step's inputs and the finiteness of the sensed angles, with the errors
+    /// forward kinematics of `sensed.q` gave before the pose became an input.
+    fn check_inputs(
+        &self,
+        sensed: &JointState,
+        kinematics: &PoseJacobian,
+    ) -> Result<(), ModuleError> {
+        for got in [sensed.q.len(), sensed.qd.len(), kinematics.dof()] {
+            if got != self.dof {
+                return Err(ModuleError::DofMismatch {
+                    expected: self.dof,
+                    got,
+                });
+            }
+        }
+        if let Some(joint) = sensed.q.iter().position(|v| !v.is_finite()) {
+            let e = KinematicsError::NonFinite {
+                joint,
+                value: sensed.q[joint],
+            };
+            return Err(ModuleError::Failed {
+                kind: self.kind,
+                message: format!("sensed joint state: {e}"),
+            });
+        }
+        Ok(())
     }
 
     fn start_goal(&mut self, t_s: f64, d: f64, theta: f64) {
@@ -450,6 +470,7 @@ impl CommandSource for GoalOriented {
         &mut self,
         tick: &Tick,
         sensed: &JointState,
+        kinematics: &PoseJacobian,
         out: &mut TaskCommand,
     ) -> Result<(), ModuleError> {
         if !(tick.dt_s.is_finite() && tick.dt_s > 0.0) {
@@ -458,13 +479,9 @@ impl CommandSource for GoalOriented {
                 message: format!("tick {}: period must be > 0, got {}", tick.index, tick.dt_s),
             });
         }
-        if sensed.qd.len() != sensed.q.len() {
-            return Err(ModuleError::DofMismatch {
-                expected: sensed.q.len(),
-                got: sensed.qd.len(),
-            });
-        }
-        let (mut dp, mut dr) = self.sensed_error(sensed.q.as_slice())?;
+        self.check_inputs(sensed, kinematics)?;
+        let base_from_por = &kinematics.base_from_por;
+        let (mut dp, mut dr) = self.sensed_error(base_from_por);
         let (mut d, mut theta) = (dp.norm(), dr.norm());
         if let Some(status) = self.terminal {
             self.write_stopped(out, status, d, theta);
@@ -481,7 +498,7 @@ impl CommandSource for GoalOriented {
                 return Ok(());
             }
             self.index += 1;
-            (dp, dr) = self.sensed_error(sensed.q.as_slice())?;
+            (dp, dr) = self.sensed_error(base_from_por);
             (d, theta) = (dp.norm(), dr.norm());
             self.start_goal(tick.t_s, d, theta);
         }

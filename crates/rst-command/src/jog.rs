@@ -2,8 +2,8 @@
 
 use crate::spec::{finite, positive, twist};
 use rst_core::{
-    CommandSource, CommandStatus, JointState, Module, ModuleError, TaskCommand, TaskMask, Tick,
-    Twist,
+    CommandSource, CommandStatus, JointState, Module, ModuleError, PoseJacobian, TaskCommand,
+    TaskMask, Tick, Twist,
 };
 use serde::{Deserialize, Serialize};
 
@@ -88,13 +88,16 @@ impl CommandSource for Jog {
         &mut self,
         tick: &Tick,
         sensed: &JointState,
+        kinematics: &PoseJacobian,
         out: &mut TaskCommand,
     ) -> Result<(), ModuleError> {
-        if sensed.q.len() != self.dof {
-            return Err(ModuleError::DofMismatch {
-                expected: self.dof,
-                got: sensed.q.len(),
-            });
+        for got in [sensed.q.len(), kinematics.dof()] {
+            if got != self.dof {
+                return Err(ModuleError::DofMismatch {
+                    expected: self.dof,
+                    got,
+                });
+            }
         }
         let t0 = *self.t_first_s.get_or_insert(tick.t_s);
         let active = match self.duration_s {
@@ -134,7 +137,8 @@ mod tests {
         let mut tick = Tick::new(0, 0.08);
         let mut active = 0;
         for _ in 0..10 {
-            jog.step(&tick, &sensed, &mut out).unwrap();
+            jog.step(&tick, &sensed, &PoseJacobian::zeros(7), &mut out)
+                .unwrap();
             if out.status == CommandStatus::Streaming {
                 assert_eq!(
                     out.twist_por_in_base,
@@ -162,6 +166,7 @@ mod tests {
         jog.step(
             &Tick::new(1_000_000, 0.001),
             &JointState::zeros(7),
+            &PoseJacobian::zeros(7),
             &mut out,
         )
         .unwrap();
@@ -196,6 +201,7 @@ mod tests {
             .step(
                 &Tick::new(0, 0.08),
                 &JointState::zeros(6),
+                &PoseJacobian::zeros(7),
                 &mut TaskCommand::default(),
             )
             .unwrap_err();

@@ -3,8 +3,8 @@
 use crate::spec::invalid;
 use crate::CommandError;
 use rst_core::{
-    CommandSource, CommandStatus, JointState, Module, ModuleError, TaskCommand, TaskMask, Tick,
-    Twist,
+    CommandSource, CommandStatus, JointState, Module, ModuleError, PoseJacobian, TaskCommand,
+    TaskMask, Tick, Twist,
 };
 use serde::{Deserialize, Serialize};
 
@@ -178,13 +178,16 @@ impl CommandSource for TwistStream {
         &mut self,
         tick: &Tick,
         sensed: &JointState,
+        kinematics: &PoseJacobian,
         out: &mut TaskCommand,
     ) -> Result<(), ModuleError> {
-        if sensed.q.len() != self.dof {
-            return Err(ModuleError::DofMismatch {
-                expected: self.dof,
-                got: sensed.q.len(),
-            });
+        for got in [sensed.q.len(), kinematics.dof()] {
+            if got != self.dof {
+                return Err(ModuleError::DofMismatch {
+                    expected: self.dof,
+                    got,
+                });
+            }
         }
         let t = tick.t_s + TIME_EPS_S;
         out.mask = TaskMask::FULL;
@@ -222,7 +225,12 @@ mod tests {
     fn play(stream: &mut TwistStream, index: u64) -> TaskCommand {
         let mut out = TaskCommand::default();
         stream
-            .step(&Tick::new(index, 0.08), &JointState::zeros(7), &mut out)
+            .step(
+                &Tick::new(index, 0.08),
+                &JointState::zeros(7),
+                &PoseJacobian::zeros(7),
+                &mut out,
+            )
             .unwrap();
         out
     }

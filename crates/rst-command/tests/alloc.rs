@@ -9,14 +9,15 @@ use nalgebra::Vector3;
 use rst_command::{
     GoalOriented, GoalParams, Jog, JogParams, PoseSpec, TwistStream, WaypointParams,
 };
-use rst_core::{CommandSource, JointState, JointVec, TaskCommand, Tick};
+use rst_core::{CommandSource, JointState, JointVec, PoseJacobian, TaskCommand, Tick};
 use rst_testkit::alloc::{count_allocations, CountingAllocator};
 
 #[global_allocator]
 static ALLOC: CountingAllocator = CountingAllocator;
 
-/// Sensed states along a short joint-space path, built before counting.
-fn states() -> Vec<JointState> {
+/// Sensed states along a short joint-space path and their kinematics, built before counting.
+fn states() -> Vec<(JointState, PoseJacobian)> {
+    let arm = rst_testkit::k1607();
     let q0 = common::start_q();
     (0..50)
         .map(|k| {
@@ -25,22 +26,24 @@ fn states() -> Vec<JointState> {
                 .enumerate()
                 .map(|(i, q)| q + 1e-3 * (k * (i + 1)) as f64)
                 .collect();
-            JointState::at_rest(JointVec::from_vec(q))
+            let sensed = JointState::at_rest(JointVec::from_vec(q));
+            let kinematics = common::kinematics_of(&arm, &sensed);
+            (sensed, kinematics)
         })
         .collect()
 }
 
-fn count_steps(source: &mut dyn CommandSource, states: &[JointState]) -> u64 {
+fn count_steps(source: &mut dyn CommandSource, states: &[(JointState, PoseJacobian)]) -> u64 {
     let mut out = TaskCommand::default();
     // first step outside the count (nothing is expected to allocate there either, but the
     // property is "after start")
     source
-        .step(&Tick::new(0, 0.08), &states[0], &mut out)
+        .step(&Tick::new(0, 0.08), &states[0].0, &states[0].1, &mut out)
         .unwrap();
     let ((), n) = count_allocations(|| {
         let mut tick = Tick::new(1, 0.08);
-        for s in &states[1..] {
-            source.step(&tick, s, &mut out).unwrap();
+        for (sensed, kinematics) in &states[1..] {
+            source.step(&tick, sensed, kinematics, &mut out).unwrap();
             tick = tick.next();
         }
     });

@@ -12,7 +12,8 @@ use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 use rst_arm_sim::ArmSim;
 use rst_command::{GoalOriented, GoalParams, PoseSpec, WaypointParams};
 use rst_core::{
-    CommandSource, CommandStatus, JointState, JointVec, ModuleError, TaskCommand, Tick,
+    CommandSource, CommandStatus, JointState, JointVec, ModuleError, PoseJacobian, TaskCommand,
+    Tick,
 };
 use rst_kinematics::{forward_kinematics, pose_error};
 
@@ -126,7 +127,9 @@ fn goal_at_the_start_arrives_at_once_with_zero_twist() {
     let mut source = GoalOriented::new(&arm, &p).unwrap();
     let mut out = TaskCommand::default();
     let q = JointState::at_rest(JointVec::from_vec(start_q()));
-    source.step(&Tick::new(0, DT), &q, &mut out).unwrap();
+    source
+        .step(&Tick::new(0, DT), &q, &kinematics_of(&arm, &q), &mut out)
+        .unwrap();
     assert_eq!(out.status, CommandStatus::Arrived);
     assert_eq!(out.twist_por_in_base, rst_core::Twist::zeros());
     assert!(out.goal_in_base.is_some());
@@ -196,25 +199,52 @@ fn bad_goal_params_name_their_field() {
     );
 }
 
-/// A sensed state with NaN or of the wrong size is an error, never a NaN command.
+/// A sensed state with NaN or of the wrong size, or kinematics of the wrong size, is an error,
+/// never a NaN command.
 #[test]
 fn bad_sensed_state_is_an_error() {
     let arm = rst_testkit::k1607();
     let p = GoalParams::to_goal(PoseSpec::from_isometry(&start_pose()));
     let mut source = GoalOriented::new(&arm, &p).unwrap();
     let mut out = TaskCommand::default();
+    let good = JointState::at_rest(JointVec::from_vec(start_q()));
+    let kinematics = kinematics_of(&arm, &good);
     let mut q = start_q();
     q[3] = f64::NAN;
     let e = source
         .step(
             &Tick::new(0, DT),
             &JointState::at_rest(JointVec::from_vec(q)),
+            &kinematics,
             &mut out,
         )
         .unwrap_err();
     assert!(e.to_string().contains("joint 4"), "{e}");
     let e = source
-        .step(&Tick::new(0, DT), &JointState::zeros(6), &mut out)
+        .step(
+            &Tick::new(0, DT),
+            &JointState::zeros(6),
+            &kinematics,
+            &mut out,
+        )
+        .unwrap_err();
+    assert!(
+        matches!(
+            e,
+            ModuleError::DofMismatch {
+                expected: 7,
+                got: 6
+            }
+        ),
+        "{e}"
+    );
+    let e = source
+        .step(
+            &Tick::new(0, DT),
+            &good,
+            &PoseJacobian::zeros(6),
+            &mut out,
+        )
         .unwrap_err();
     assert!(
         matches!(

@@ -91,22 +91,20 @@ enum Rec {
     Index { i: usize, skippable: bool },
 }
 
-struct Scanner<'a> {
+struct Scanner {
     chars: Vec<char>,
     pos: usize,
     line: usize,
     col: usize,
-    _text: &'a str,
 }
 
-impl<'a> Scanner<'a> {
-    fn new(text: &'a str) -> Self {
+impl Scanner {
+    fn new(text: &str) -> Self {
         Self {
             chars: text.chars().collect(),
             pos: 0,
             line: 1,
             col: 1,
-            _text: text,
         }
     }
     fn peek(&self) -> Option<char> {
@@ -381,7 +379,7 @@ fn scan(text: &str, mut visit: impl FnMut(&[Rec], Position)) {
 }
 
 /// True when the scanner stands at `identifier` followed by `:` (a struct field key).
-fn is_key_ahead(s: &Scanner<'_>) -> bool {
+fn is_key_ahead(s: &Scanner) -> bool {
     let mut k = 0;
     match s.peek_at(k) {
         Some(c) if c.is_alphabetic() || c == '_' => {}

@@ -1,8 +1,12 @@
 #![doc = include_str!("../README.md")]
 #![warn(missing_docs)]
 
+mod arm;
+mod coordination;
 mod decode;
 mod error;
+mod events;
+mod metadata;
 mod msg;
 mod proto;
 pub mod read;
@@ -12,14 +16,16 @@ mod scene;
 pub mod schema;
 mod setup;
 pub mod testing;
+mod tf;
+mod writer;
 
 #[cfg(test)]
 mod encoding_tests;
 
 pub use error::RecordError;
 pub use read::{read_messages, topic_counts, RecordedMessage};
-pub use recorder::{
-    metadata_names, ArmEventCounts, Finished, McapRecorder, RecordReport, SimTime, TopicId, PROFILE,
-};
+pub use events::ArmEventCounts;
+pub use metadata::{metadata_names, PROFILE};
+pub use recorder::{Finished, McapRecorder, RecordReport, SimTime, TopicId};
 pub use recover::{recover, recover_file, RecoverReport};
 pub use setup::{ArmSetup, Compression, Encoding, RecorderOptions, RecorderSetup};

@@ -7,7 +7,7 @@
 //! [`crate::Encoding`] wrote the file.
 
 use crate::decode::Registry;
-use crate::recorder::metadata_names;
+use crate::metadata::metadata_names;
 use crate::RecordError;
 use mcap::records::Record;
 use std::collections::BTreeMap;

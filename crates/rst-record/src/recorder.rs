@@ -1,44 +1,31 @@
-//! [`McapRecorder`]: every cycle of every arm into one MCAP file.
+//! [`McapRecorder`]: every cycle of every arm into one MCAP file. The recorder owns the writer
+//! and the per-cycle order of topics; the parts of a cycle live beside it: each arm's state,
+//! kinematics and messages (`arm`), `/tf` (`tf`), the events (`events`), the inter-arm error
+//! (`coordination`), the metadata records (`metadata`) and the writer context (`writer`).
 
-use crate::msg::{
-    CoordinationMsg, Event, Events, EventsMsg, FlagBits, FlagTest, FrameTransformMsg, GoalMsg,
-    JointStateMsg, LogMsg, PairError, Pairs, PorMsg, ReasonNames, ResolverMsg, Rpy, Time, V3,
-};
+use crate::arm::ArmState;
+use crate::coordination::Coordination;
+use crate::events::{describe_event, ArmEventCounts};
+use crate::metadata::{metadata_names, run_metadata};
+use crate::msg::{LogMsg, Time};
 use crate::scene::{scene_update, SceneArm};
 use crate::schema::{
     self, names, MESSAGE_ENCODING, PROTOBUF_MESSAGE_ENCODING, PROTOBUF_SCHEMA_ENCODING,
     SCHEMA_ENCODING,
 };
-use crate::{Compression, Encoding, RecordError, RecorderOptions, RecorderSetup};
-use mcap::records::{MessageHeader, Metadata};
-use mcap::{Attachment, WriteOptions, Writer};
-use nalgebra::{Isometry3, UnitQuaternion, Vector3, Vector6};
-use rst_core::{ArmCycle, CommandStatus, JointFlags, Reasons, Tick};
-use rst_kinematics::{pose_error, rotation_vector, ArmModel, Kinematics};
+use crate::tf::TfMsg;
+use crate::writer::{mcap_error, write_options, Out};
+use crate::{Encoding, RecordError, RecorderOptions, RecorderSetup};
+use mcap::records::Metadata;
+use mcap::{Attachment, Writer};
+use nalgebra::Isometry3;
+use rst_core::{ArmCycle, Tick};
 use serde::Serialize;
 use std::borrow::Cow;
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::{BufWriter, Seek, Write};
 use std::path::Path;
-
-/// MCAP profile string of the files this crate writes.
-pub const PROFILE: &str = "rst";
-/// Metadata record names.
-pub mod metadata_names {
-    /// Run facts: name, seed, rate, dt_ns, arm ids, recorder version.
-    pub const RUN: &str = "rst.run";
-    /// The scenario: `file` and `text`.
-    pub const SCENARIO: &str = "rst.scenario";
-    /// Resolved SI parameters: `format` and `text`.
-    pub const PARAMETERS: &str = "rst.parameters";
-    /// Prefix of one record per arm: `rst.arm.<id>`.
-    pub const ARM_PREFIX: &str = "rst.arm.";
-    /// The run summary given to `finish`: `json`, `ticks`, `last_tick`.
-    pub const SUMMARY: &str = "rst.summary";
-    /// Name of the run-summary attachment.
-    pub const SUMMARY_ATTACHMENT: &str = "summary.json";
-}
 
 /// A channel opened by [`McapRecorder::add_topic`], for [`McapRecorder::write_json`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -79,55 +66,6 @@ pub struct Finished<W> {
     pub report: RecordReport,
 }
 
-/// Per-arm counters of events seen so far (for run summaries).
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
-pub struct ArmEventCounts {
-    /// Per joint: stop contacts (`hit_stop` events).
-    pub hit_stop: Vec<u64>,
-    /// Per joint: cycles with the plant's rate limit active.
-    pub rate_limited_cycles: Vec<u64>,
-    /// Per joint: cycles resting on a stop.
-    pub at_stop_cycles: Vec<u64>,
-    /// Cycles where the resolver reported any reason bit.
-    pub resolver_altered_cycles: u64,
-}
-
-struct ArmState {
-    id: String,
-    model: ArmModel,
-    world_from_base: Isometry3<f64>,
-    kin: Kinematics,
-    /// base, link1..linkN, por, goal
-    frames: Vec<String>,
-    joint_names: Vec<String>,
-    ch_joint_state: u16,
-    ch_por: u16,
-    ch_resolver: u16,
-    ch_events: u16,
-    /// [world_from_base, base_from_link1, link1_from_link2, .., linkN_from_por]
-    tf: Vec<Isometry3<f64>>,
-    base_from_goal: Option<Isometry3<f64>>,
-    valid: bool,
-    world_from_por: Isometry3<f64>,
-    prev_flags: Vec<JointFlags>,
-    prev_reasons: Reasons,
-    prev_status: Option<CommandStatus>,
-    goal_in_scene: bool,
-    events: Vec<Event>,
-    counts: ArmEventCounts,
-}
-
-struct Coordination {
-    channel: u16,
-    ids: Vec<String>,
-    pairs: Vec<PairError>,
-    /// Relative pose of each arm to arm 0 at the first cycle: (p_k - p_0, R_k R_0^T).
-    initial: Vec<Option<(Vector3<f64>, UnitQuaternion<f64>)>>,
-    sum_sq_position: f64,
-    sum_sq_attitude: f64,
-    samples: u64,
-}
-
 /// Records a run to MCAP: per cycle `/<arm>/joint_state`, `/<arm>/por`, `/<arm>/resolver`,
 /// `/<arm>/events` (on events), `/tf`, `/coordination/error` (2+ arms), `/log` (on events),
 /// and `/scene` every `scene_period_s`. See `docs/recording.md` for every field.
@@ -166,27 +104,6 @@ pub struct McapRecorder<W: Write + Seek> {
     last_scene_ns: Option<u64>,
     ticks: u64,
     last_log_time: u64,
-}
-
-/// The mcap write options every file of this crate uses (also for recovered files).
-pub(crate) fn write_options(options: &RecorderOptions) -> WriteOptions {
-    let (compression, level) = match options.compression {
-        Compression::Zstd => (Some(mcap::Compression::Zstd), options.zstd_level),
-        // LZ4's fast mode (levels below 3)
-        Compression::Lz4 => (Some(mcap::Compression::Lz4), 0),
-        Compression::None => (None, 0),
-    };
-    WriteOptions::new()
-        .profile(PROFILE)
-        .library(concat!("rst-record ", env!("CARGO_PKG_VERSION")))
-        .compression(compression)
-        .compression_level(level)
-        // single-threaded zstd: byte-identical output, no worker threads
-        .compression_threads(0)
-        .chunk_size(Some(options.chunk_size_bytes))
-        // assemble each chunk in memory and write it whole: the file only grows by complete
-        // records, so a kill leaves a clean prefix
-        .disable_seeking(true)
 }
 
 impl McapRecorder<BufWriter<File>> {
@@ -249,58 +166,32 @@ impl<W: Write + Seek> McapRecorder<W> {
         let ev = schema::events_schema();
         let mut arms = Vec::with_capacity(setup.arms.len());
         for a in &setup.arms {
-            let n = a.model.dof();
-            let id = a.id.clone();
-            let mut frames = Vec::with_capacity(n + 3);
-            frames.push(format!("{id}/base"));
-            frames.extend((1..=n).map(|i| format!("{id}/link{i}")));
-            frames.push(format!("{id}/por"));
-            frames.push(format!("{id}/goal"));
+            let id = &a.id;
             let ch_joint_state = add(
                 &mut writer,
-                &schema::joint_state_topic(&id),
+                &schema::joint_state_topic(id),
                 names::JOINT_STATE,
                 &js,
             )
             .map_err(map_err)?;
-            let ch_por = add(&mut writer, &schema::por_topic(&id), names::POR_STATE, &por)
+            let ch_por = add(&mut writer, &schema::por_topic(id), names::POR_STATE, &por)
                 .map_err(map_err)?;
             let ch_resolver = add(
                 &mut writer,
-                &schema::resolver_topic(&id),
+                &schema::resolver_topic(id),
                 names::RESOLVER,
                 &res,
             )
             .map_err(map_err)?;
-            let ch_events = add(&mut writer, &schema::events_topic(&id), names::EVENTS, &ev)
+            let ch_events = add(&mut writer, &schema::events_topic(id), names::EVENTS, &ev)
                 .map_err(map_err)?;
-            arms.push(ArmState {
-                joint_names: a.model.joints().iter().map(|j| j.name.clone()).collect(),
-                kin: Kinematics::new(&a.model),
-                model: a.model.clone(),
-                world_from_base: a.world_from_base,
-                frames,
+            arms.push(ArmState::new(
+                a,
                 ch_joint_state,
                 ch_por,
                 ch_resolver,
                 ch_events,
-                tf: vec![Isometry3::identity(); n + 2],
-                base_from_goal: None,
-                valid: false,
-                world_from_por: Isometry3::identity(),
-                prev_flags: vec![JointFlags::default(); n],
-                prev_reasons: Reasons::NONE,
-                prev_status: None,
-                goal_in_scene: false,
-                events: Vec::with_capacity(4 * n + 16),
-                counts: ArmEventCounts {
-                    hit_stop: vec![0; n],
-                    rate_limited_cycles: vec![0; n],
-                    at_stop_cycles: vec![0; n],
-                    resolver_altered_cycles: 0,
-                },
-                id,
-            });
+            ));
         }
         let ch_tf = add(
             &mut writer,
@@ -331,15 +222,7 @@ impl<W: Write + Seek> McapRecorder<W> {
                 &schema::coordination_schema(),
             )
             .map_err(map_err)?;
-            Some(Coordination {
-                channel,
-                ids: arms.iter().map(|a| a.id.clone()).collect(),
-                pairs: Vec::with_capacity(arms.len() - 1),
-                initial: vec![None; arms.len()],
-                sum_sq_position: 0.0,
-                sum_sq_attitude: 0.0,
-                samples: 0,
-            })
+            Some(Coordination::new(channel, &arms))
         } else {
             None
         };
@@ -347,10 +230,7 @@ impl<W: Write + Seek> McapRecorder<W> {
         let max_channel = [ch_tf, ch_scene, ch_log]
             .into_iter()
             .chain(coordination.as_ref().map(|c| c.channel))
-            .chain(
-                arms.iter()
-                    .flat_map(|a| [a.ch_joint_state, a.ch_por, a.ch_resolver, a.ch_events]),
-            )
+            .chain(arms.iter().flat_map(ArmState::channels))
             .max()
             .unwrap_or(0);
         Ok(Self {
@@ -399,7 +279,25 @@ impl<W: Write + Seek> McapRecorder<W> {
 
     /// Event counters of arm `index` so far (setup order).
     pub fn event_counts(&self, index: usize) -> Option<&ArmEventCounts> {
-        self.arms.get(index).map(|a| &a.counts)
+        self.arms.get(index).map(|a| &a.events.counts)
+    }
+
+    /// Actual POR pose in `world` of arm `arm` (setup order) in the last recorded cycle:
+    /// `world_from_base * base_from_por`, from the forward kinematics of the cycle's actual joint
+    /// angles that the recorder ran once for `/tf` (the pose `/<arm>/por` records when its
+    /// `valid` is true). `None` before the first cycle, for an arm index out of range, and when
+    /// the cycle's actual joint angles were not finite (its `valid` is then false too). Lets a
+    /// caller that also needs the pose (a run summary) read it instead of computing it again.
+    pub fn world_from_por(&self, arm: usize) -> Option<Isometry3<f64>> {
+        let a = self.arms.get(arm)?;
+        a.pose_ok.then_some(a.world_from_por)
+    }
+
+    /// Actual POR pose in the `base` of arm `arm` (setup order) in the last recorded cycle, from
+    /// the same forward kinematics as [`Self::world_from_por`] (`world_from_por = world_from_base
+    /// * base_from_por`); `None` in the same cases. For errors to a goal given in `base`.
+    pub fn base_from_por(&self, arm: usize) -> Option<Isometry3<f64>> {
+        self.arms.get(arm)?.base_from_por().copied()
     }
 
     /// Open a further JSON channel (e.g. `/exec/timing`); `schema` must be an object schema with
@@ -571,7 +469,7 @@ impl<W: Write + Seek> McapRecorder<W> {
 
         // kinematics and events of every arm
         for (state, c) in self.arms.iter_mut().zip(arms) {
-            update_arm(state, c);
+            state.update(c);
         }
 
         // the scene first, so that it leads the chunk it starts
@@ -608,7 +506,7 @@ impl<W: Write + Seek> McapRecorder<W> {
         }
 
         for (state, c) in self.arms.iter().zip(arms) {
-            write_arm(&mut out, state, c, t, tick.index, t_s)?;
+            state.write(&mut out, c, t, tick.index, t_s)?;
         }
 
         // /tf: every frame of every arm
@@ -619,14 +517,14 @@ impl<W: Write + Seek> McapRecorder<W> {
         out.emit_as(self.ch_tf, &tf, |b| tf.proto(b))?;
 
         if let Some(coord) = self.coordination.as_mut() {
-            write_coordination(&mut out, coord, &self.arms, t, tick.index, t_s)?;
+            coord.write(&mut out, &self.arms, t, tick.index, t_s)?;
         }
 
         // /log: one line per event
         for state in &self.arms {
-            for e in &state.events {
+            for e in &state.events.events {
                 self.text.clear();
-                let level = describe_event(&mut self.text, state, e);
+                let level = describe_event(&mut self.text, &state.id, &state.joint_names, e);
                 let msg = LogMsg {
                     timestamp: t,
                     level,
@@ -706,644 +604,4 @@ impl<W: Write + Seek> McapRecorder<W> {
             },
         })
     }
-}
-
-fn mcap_error(label: &str, e: mcap::McapError) -> RecordError {
-    match e {
-        mcap::McapError::Io(io) => RecordError::io(label, io),
-        other => RecordError::Mcap(other),
-    }
-}
-
-/// Where a cycle's messages go: the MCAP writer and what every message of the cycle shares (the
-/// output's label for errors, the encoding, the reused payload buffer, the channels' sequence
-/// numbers and the log time).
-struct Out<'a, W: Write + Seek> {
-    writer: &'a mut Writer<W>,
-    label: &'a str,
-    encoding: Encoding,
-    buf: &'a mut Vec<u8>,
-    seq: &'a mut [u32],
-    log_time: u64,
-}
-
-impl<W: Write + Seek> Out<'_, W> {
-    /// One per-cycle message on channel `ch` in the recorder's encoding: `msg` serialised as
-    /// JSON, or `proto` writing its protobuf form into the buffer.
-    #[inline]
-    fn emit_as<T: Serialize + ?Sized>(
-        &mut self,
-        ch: u16,
-        msg: &T,
-        proto: impl FnOnce(&mut Vec<u8>),
-    ) -> Result<(), RecordError> {
-        match self.encoding {
-            Encoding::Json => self.emit_json(ch, msg),
-            Encoding::Protobuf => {
-                self.buf.clear();
-                proto(self.buf);
-                self.write_payload(ch)
-            }
-        }
-    }
-
-    /// `msg` serialised as JSON on channel `ch`, whatever the encoding (the JSON-schema channels:
-    /// `/scene`, `/log`, the custom topics).
-    fn emit_json<T: Serialize + ?Sized>(&mut self, ch: u16, msg: &T) -> Result<(), RecordError> {
-        self.buf.clear();
-        serde_json::to_writer(&mut *self.buf, msg)?;
-        self.write_payload(ch)
-    }
-
-    /// The payload in the buffer on channel `ch`, with the channel's next sequence number.
-    fn write_payload(&mut self, ch: u16) -> Result<(), RecordError> {
-        let s = &mut self.seq[usize::from(ch)];
-        let header = MessageHeader {
-            channel_id: ch,
-            sequence: *s,
-            log_time: self.log_time,
-            publish_time: self.log_time,
-        };
-        *s = s.wrapping_add(1);
-        let label = self.label;
-        self.writer
-            .write_to_known_channel(&header, self.buf)
-            .map_err(|e| mcap_error(label, e))
-    }
-}
-
-fn run_metadata(setup: &RecorderSetup) -> Vec<Metadata> {
-    let mut out = Vec::new();
-    let mut run = BTreeMap::new();
-    run.insert("name".to_string(), setup.name.clone());
-    run.insert("seed".to_string(), setup.seed.to_string());
-    run.insert("rate_hz".to_string(), format!("{}", setup.rate_hz));
-    run.insert("dt_ns".to_string(), setup.dt_ns().to_string());
-    run.insert(
-        "arms".to_string(),
-        setup
-            .arms
-            .iter()
-            .map(|a| a.id.as_str())
-            .collect::<Vec<_>>()
-            .join(","),
-    );
-    run.insert(
-        "clock".to_string(),
-        "sim time: log_time = tick * dt_ns".to_string(),
-    );
-    run.insert(
-        "recorder".to_string(),
-        concat!("rst-record ", env!("CARGO_PKG_VERSION")).to_string(),
-    );
-    out.push(Metadata {
-        name: metadata_names::RUN.to_string(),
-        metadata: run,
-    });
-    let mut sc = BTreeMap::new();
-    sc.insert("file".to_string(), setup.scenario_file.clone());
-    sc.insert("text".to_string(), setup.scenario_text.clone());
-    out.push(Metadata {
-        name: metadata_names::SCENARIO.to_string(),
-        metadata: sc,
-    });
-    let mut p = BTreeMap::new();
-    p.insert("format".to_string(), setup.parameters_format.clone());
-    p.insert("text".to_string(), setup.parameters_si.clone());
-    out.push(Metadata {
-        name: metadata_names::PARAMETERS.to_string(),
-        metadata: p,
-    });
-    for a in &setup.arms {
-        let mut m = BTreeMap::new();
-        let t = a.world_from_base.translation.vector;
-        let q = a.world_from_base.rotation;
-        let por = a.model.por_offset_m();
-        m.insert("model".to_string(), a.model.name().to_string());
-        m.insert("dof".to_string(), a.model.dof().to_string());
-        m.insert(
-            "joint_names".to_string(),
-            a.model
-                .joints()
-                .iter()
-                .map(|j| j.name.as_str())
-                .collect::<Vec<_>>()
-                .join(","),
-        );
-        m.insert(
-            "world_from_base_xyz_m".to_string(),
-            format!("{},{},{}", t.x, t.y, t.z),
-        );
-        m.insert(
-            "world_from_base_quat_wxyz".to_string(),
-            format!("{},{},{},{}", q.w, q.i, q.j, q.k),
-        );
-        m.insert(
-            "por_offset_m".to_string(),
-            format!("{},{},{}", por.x, por.y, por.z),
-        );
-        m.insert(
-            "frames".to_string(),
-            format!(
-                "{0}/base,{0}/link1..{0}/link{1},{0}/por,{0}/goal",
-                a.id,
-                a.model.dof()
-            ),
-        );
-        out.push(Metadata {
-            name: format!("{}{}", metadata_names::ARM_PREFIX, a.id),
-            metadata: m,
-        });
-    }
-    out
-}
-
-const STOP_BITS: u8 = JointFlags::AT_LOW_STOP.0 | JointFlags::AT_HIGH_STOP.0;
-
-fn side(f: JointFlags) -> &'static str {
-    if f.contains(JointFlags::AT_LOW_STOP) {
-        "low"
-    } else if f.contains(JointFlags::AT_HIGH_STOP) {
-        "high"
-    } else {
-        ""
-    }
-}
-
-/// Forward kinematics, `/tf` transforms, and the events of this cycle.
-fn update_arm(s: &mut ArmState, c: &ArmCycle) {
-    let n = s.model.dof();
-    s.valid = s.kin.update(&s.model, c.actual.q.as_slice()).is_ok()
-        && c.actual.qd.iter().all(|v| v.is_finite());
-    s.tf[0] = s.world_from_base;
-    if s.valid {
-        let frames = s.kin.joint_frames();
-        s.tf[1] = frames[0];
-        for i in 1..n {
-            s.tf[i + 1] = frames[i - 1].inverse() * frames[i];
-        }
-        s.tf[n + 1] = frames[n - 1].inverse() * s.kin.base_from_por();
-        s.world_from_por = s.world_from_base * s.kin.base_from_por();
-    }
-    s.base_from_goal = c.command.goal_in_base;
-
-    s.events.clear();
-    for j in 0..n {
-        let f = c.plant_flags[j];
-        let p = s.prev_flags[j];
-        let q = c.actual.q[j];
-        let mut push = |kind, detail| {
-            s.events.push(Event {
-                kind,
-                joint: j as i32,
-                detail,
-                value: q,
-            })
-        };
-        if f.contains(JointFlags::HIT_STOP) {
-            push("hit_stop", side(f));
-            s.counts.hit_stop[j] += 1;
-        }
-        let (now_at, was_at) = (f.0 & STOP_BITS != 0, p.0 & STOP_BITS != 0);
-        if now_at && !was_at {
-            push("stop_begin", side(f));
-        } else if !now_at && was_at {
-            push("stop_end", side(p));
-        }
-        for (bit, begin, end) in [
-            (
-                JointFlags::RATE_LIMITED,
-                "rate_limit_begin",
-                "rate_limit_end",
-            ),
-            (
-                JointFlags::ACCEL_LIMITED,
-                "accel_limit_begin",
-                "accel_limit_end",
-            ),
-            (
-                JointFlags::SENSOR_DROPOUT,
-                "sensor_dropout_begin",
-                "sensor_dropout_end",
-            ),
-        ] {
-            match (f.contains(bit), p.contains(bit)) {
-                (true, false) => push(begin, ""),
-                (false, true) => push(end, ""),
-                _ => {}
-            }
-        }
-        if now_at {
-            s.counts.at_stop_cycles[j] += 1;
-        }
-        if f.contains(JointFlags::RATE_LIMITED) {
-            s.counts.rate_limited_cycles[j] += 1;
-        }
-    }
-    s.prev_flags.copy_from_slice(&c.plant_flags);
-
-    let reasons = c.joint_command.diagnostics.reasons;
-    for (r, name) in Reasons::ALL {
-        match (reasons.contains(r), s.prev_reasons.contains(r)) {
-            (true, false) => s.events.push(Event {
-                kind: "reason_begin",
-                joint: -1,
-                detail: name,
-                value: 0.0,
-            }),
-            (false, true) => s.events.push(Event {
-                kind: "reason_end",
-                joint: -1,
-                detail: name,
-                value: 0.0,
-            }),
-            _ => {}
-        }
-    }
-    if !reasons.is_empty() {
-        s.counts.resolver_altered_cycles += 1;
-    }
-    s.prev_reasons = reasons;
-    let status = c.command.status;
-    if s.prev_status != Some(status) {
-        s.events.push(Event {
-            kind: "status",
-            joint: -1,
-            detail: status.as_str(),
-            value: 0.0,
-        });
-        s.prev_status = Some(status);
-    }
-}
-
-fn status_code(s: CommandStatus) -> u8 {
-    match s {
-        CommandStatus::Idle => 0,
-        CommandStatus::Accelerating => 1,
-        CommandStatus::Cruise => 2,
-        CommandStatus::Decelerating => 3,
-        CommandStatus::Arrived => 4,
-        CommandStatus::Stalled => 5,
-        CommandStatus::Streaming => 6,
-    }
-}
-
-fn nan3() -> Vector3<f64> {
-    Vector3::repeat(f64::NAN)
-}
-
-fn write_arm<W: Write + Seek>(
-    out: &mut Out<'_, W>,
-    s: &ArmState,
-    c: &ArmCycle,
-    t: Time,
-    tick: u64,
-    t_s: f64,
-) -> Result<(), RecordError> {
-    let js = JointStateMsg {
-        timestamp: t,
-        tick,
-        t_s,
-        position: c.actual.q.as_slice(),
-        velocity: c.actual.qd.as_slice(),
-        commanded_velocity: c.joint_command.qd.as_slice(),
-        sensed_position: c.sensed.q.as_slice(),
-        sensed_velocity: c.sensed.qd.as_slice(),
-        flags: FlagBits(&c.plant_flags),
-        at_stop: FlagTest(&c.plant_flags, STOP_BITS),
-        rate_limited: FlagTest(&c.plant_flags, JointFlags::RATE_LIMITED.0),
-    };
-    out.emit_as(s.ch_joint_state, &js, |b| js.proto(b))?;
-
-    let r_wb = s.world_from_base.rotation;
-    let (position, orientation, twist) = if s.valid {
-        let tw: Vector6<f64> = s.kin.jacobian() * &c.actual.qd;
-        (
-            s.world_from_por.translation.vector,
-            s.world_from_por.rotation,
-            tw,
-        )
-    } else {
-        (
-            nan3(),
-            UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(
-                f64::NAN,
-                f64::NAN,
-                f64::NAN,
-                f64::NAN,
-            )),
-            Vector6::repeat(f64::NAN),
-        )
-    };
-    let v = r_wb * twist.fixed_rows::<3>(0).into_owned();
-    let w = r_wb * twist.fixed_rows::<3>(3).into_owned();
-    let cmd = &c.command.twist_por_in_base;
-    let cv = r_wb * cmd.fixed_rows::<3>(0).into_owned();
-    let cw = r_wb * cmd.fixed_rows::<3>(3).into_owned();
-    let world_from_goal = c.command.goal_in_base.map(|g| s.world_from_base * g);
-    let (goal, actual_pe, actual_ae) = match &world_from_goal {
-        Some(g) => {
-            let e = if s.valid {
-                pose_error(g, &s.world_from_por)
-            } else {
-                Vector6::repeat(f64::NAN)
-            };
-            (
-                GoalMsg::new(g),
-                e.fixed_rows::<3>(0).norm(),
-                e.fixed_rows::<3>(3).norm(),
-            )
-        }
-        None => (GoalMsg::new(&Isometry3::identity()), 0.0, 0.0),
-    };
-    let por = PorMsg {
-        timestamp: t,
-        tick,
-        t_s,
-        frame_id: "world",
-        valid: s.valid,
-        position: position.into(),
-        orientation: (&orientation).into(),
-        rpy_rad: if s.valid {
-            (&orientation).into()
-        } else {
-            Rpy {
-                roll: f64::NAN,
-                pitch: f64::NAN,
-                yaw: f64::NAN,
-            }
-        },
-        velocity: v.into(),
-        angular_velocity: w.into(),
-        speed_m_s: v.norm(),
-        angular_speed_rad_s: w.norm(),
-        commanded_velocity: cv.into(),
-        commanded_angular_velocity: cw.into(),
-        mask: c.command.mask.0,
-        status: c.command.status.as_str(),
-        status_code: status_code(c.command.status),
-        has_goal: world_from_goal.is_some(),
-        goal_index: c.command.goal_index,
-        goal,
-        position_error_m: c.command.position_error_m,
-        angle_error_rad: c.command.angle_error_rad,
-        actual_position_error_m: actual_pe,
-        actual_angle_error_rad: actual_ae,
-    };
-    out.emit_as(s.ch_por, &por, |b| por.proto(b))?;
-
-    let d = &c.joint_command.diagnostics;
-    let res = ResolverMsg {
-        timestamp: t,
-        tick,
-        t_s,
-        weights: d.weights.as_slice(),
-        sigma_min: d.sigma_min,
-        condition: d.condition,
-        manipulability: d.manipulability,
-        residual: d.residual,
-        rate_scale: d.rate_scale,
-        damping: d.damping,
-        at_stop: &d.at_stop,
-        reasons: d.reasons.0,
-        reason_names: ReasonNames(d.reasons),
-    };
-    out.emit_as(s.ch_resolver, &res, |b| res.proto(b))?;
-
-    if !s.events.is_empty() {
-        let ev = EventsMsg {
-            timestamp: t,
-            tick,
-            t_s,
-            events: Events {
-                events: &s.events,
-                joint_names: &s.joint_names,
-            },
-        };
-        out.emit_as(s.ch_events, &ev, |b| ev.proto(b))?;
-    }
-    Ok(())
-}
-
-fn write_coordination<W: Write + Seek>(
-    out: &mut Out<'_, W>,
-    coord: &mut Coordination,
-    arms: &[ArmState],
-    t: Time,
-    tick: u64,
-    t_s: f64,
-) -> Result<(), RecordError> {
-    let reference = &arms[0];
-    let p0 = reference.world_from_por.translation.vector;
-    let r0 = reference.world_from_por.rotation;
-    coord.pairs.clear();
-    let (mut worst_p, mut worst_a, mut worst_dp, mut worst_da) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
-    let mut any_invalid = !reference.valid;
-    for (k, arm) in arms.iter().enumerate().skip(1) {
-        let valid = reference.valid && arm.valid;
-        any_invalid |= !arm.valid;
-        let (delta, rel) = if valid {
-            (
-                arm.world_from_por.translation.vector - p0,
-                arm.world_from_por.rotation * r0.inverse(),
-            )
-        } else {
-            (nan3(), UnitQuaternion::identity())
-        };
-        if valid && coord.initial[k].is_none() {
-            coord.initial[k] = Some((delta, rel));
-        }
-        let (position_drift_m, attitude_drift_rad) = match (&coord.initial[k], valid) {
-            (Some((d0, r_init)), true) => (
-                (delta - d0).norm(),
-                rotation_vector(&(rel * r_init.inverse())).norm(),
-            ),
-            _ => (f64::NAN, f64::NAN),
-        };
-        let position_m = delta.norm();
-        let attitude_rad = if valid {
-            rotation_vector(&rel).norm()
-        } else {
-            f64::NAN
-        };
-        worst_p = worst_p.max(position_m);
-        worst_a = worst_a.max(attitude_rad);
-        worst_dp = worst_dp.max(position_drift_m);
-        worst_da = worst_da.max(attitude_drift_rad);
-        coord.pairs.push(PairError {
-            arm: k,
-            position_m,
-            attitude_rad,
-            delta: V3::from(delta),
-            position_drift_m,
-            attitude_drift_rad,
-        });
-    }
-    if any_invalid {
-        worst_p = f64::NAN;
-        worst_a = f64::NAN;
-        worst_dp = f64::NAN;
-        worst_da = f64::NAN;
-    } else {
-        coord.sum_sq_position += worst_p * worst_p;
-        coord.sum_sq_attitude += worst_a * worst_a;
-        coord.samples += 1;
-    }
-    let (rms_p, rms_a) = if coord.samples > 0 {
-        let n = coord.samples as f64;
-        (
-            (coord.sum_sq_position / n).sqrt(),
-            (coord.sum_sq_attitude / n).sqrt(),
-        )
-    } else {
-        (f64::NAN, f64::NAN)
-    };
-    let msg = CoordinationMsg {
-        timestamp: t,
-        tick,
-        t_s,
-        reference_arm: &reference.id,
-        position_m: worst_p,
-        attitude_rad: worst_a,
-        position_rms_m: rms_p,
-        attitude_rms_rad: rms_a,
-        position_drift_m: worst_dp,
-        attitude_drift_rad: worst_da,
-        pairs: Pairs {
-            pairs: &coord.pairs,
-            ids: &coord.ids,
-        },
-    };
-    out.emit_as(coord.channel, &msg, |b| msg.proto(b))
-}
-
-/// `/tf` of all arms: world -> base -> link1 .. linkN -> por, and base -> goal.
-struct TfMsg<'a> {
-    t: Time,
-    arms: &'a [ArmState],
-}
-
-impl Serialize for TfMsg<'_> {
-    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        use serde::ser::SerializeStruct;
-        let mut st = s.serialize_struct("FrameTransforms", 1)?;
-        st.serialize_field("transforms", &TfList(self))?;
-        st.end()
-    }
-}
-
-struct TfList<'a, 'b>(&'b TfMsg<'a>);
-
-impl Serialize for TfList<'_, '_> {
-    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        use serde::ser::SerializeSeq;
-        let t = self.0.t;
-        let mut seq = s.serialize_seq(None)?;
-        for a in self.0.arms {
-            let n = a.model.dof();
-            seq.serialize_element(&FrameTransformMsg::new(t, "world", &a.frames[0], &a.tf[0]))?;
-            if a.valid {
-                for k in 1..=n + 1 {
-                    seq.serialize_element(&FrameTransformMsg::new(
-                        t,
-                        &a.frames[k - 1],
-                        &a.frames[k],
-                        &a.tf[k],
-                    ))?;
-                }
-            }
-            if let Some(g) = &a.base_from_goal {
-                if goal_is_finite(g) {
-                    seq.serialize_element(&FrameTransformMsg::new(
-                        t,
-                        &a.frames[0],
-                        &a.frames[n + 2],
-                        g,
-                    ))?;
-                }
-            }
-        }
-        seq.end()
-    }
-}
-
-impl TfMsg<'_> {
-    /// `foxglove.FrameTransforms`: the transforms of [`TfList`], in the same order.
-    fn proto(&self, b: &mut Vec<u8>) {
-        let t = self.t;
-        for a in self.arms {
-            let n = a.model.dof();
-            FrameTransformMsg::new(t, "world", &a.frames[0], &a.tf[0]).proto(b, 1);
-            if a.valid {
-                for k in 1..=n + 1 {
-                    FrameTransformMsg::new(t, &a.frames[k - 1], &a.frames[k], &a.tf[k]).proto(b, 1);
-                }
-            }
-            if let Some(g) = &a.base_from_goal {
-                if goal_is_finite(g) {
-                    FrameTransformMsg::new(t, &a.frames[0], &a.frames[n + 2], g).proto(b, 1);
-                }
-            }
-        }
-    }
-}
-
-/// A goal pose with finite numbers only (others get no `/tf` transform).
-fn goal_is_finite(g: &Isometry3<f64>) -> bool {
-    g.translation.vector.iter().all(|v| v.is_finite())
-        && g.rotation.coords.iter().all(|v| v.is_finite())
-}
-
-/// One `/log` line for event `e`; returns the foxglove.Log level.
-fn describe_event(out: &mut String, s: &ArmState, e: &Event) -> u8 {
-    use std::fmt::Write as _;
-    const INFO: u8 = 2;
-    const WARNING: u8 = 3;
-    const ERROR: u8 = 4;
-    let joint = usize::try_from(e.joint).ok();
-    let name = joint
-        .and_then(|j| s.joint_names.get(j))
-        .map(String::as_str)
-        .unwrap_or("");
-    let level = match e.kind {
-        "hit_stop" | "stop_begin" => WARNING,
-        "reason_begin" if e.detail == "non_finite_input" => ERROR,
-        "reason_begin" if matches!(e.detail, "near_singular" | "at_stop" | "joint_locked") => {
-            WARNING
-        }
-        "status" if e.detail == "stalled" => WARNING,
-        _ => INFO,
-    };
-    let _ = match (e.kind, joint) {
-        ("status", _) => write!(out, "{}: command status {}", s.id, e.detail),
-        ("reason_begin", _) => write!(out, "{}: resolver {} begins", s.id, e.detail),
-        ("reason_end", _) => write!(out, "{}: resolver {} ends", s.id, e.detail),
-        (kind, Some(j)) => {
-            let what = match kind {
-                "hit_stop" => "hit its stop",
-                "stop_begin" => "rests on its stop",
-                "stop_end" => "left its stop",
-                "rate_limit_begin" => "rate limited",
-                "rate_limit_end" => "no longer rate limited",
-                "accel_limit_begin" => "acceleration limited",
-                "accel_limit_end" => "no longer acceleration limited",
-                "sensor_dropout_begin" => "sensor dropout",
-                "sensor_dropout_end" => "sensor back",
-                other => other,
-            };
-            write!(
-                out,
-                "{}: joint {} ({}) {}{}{} at q = {:.6} rad",
-                s.id,
-                j + 1,
-                name,
-                what,
-                if e.detail.is_empty() { "" } else { ", " },
-                e.detail,
-                e.value
-            )
-        }
-        (kind, None) => write!(out, "{}: {} {}", s.id, kind, e.detail),
-    };
-    level
 }

@@ -7,7 +7,7 @@
 //! chunk is dropped whole (its CRC cannot be checked), never half-copied. Records after the
 //! input's data section (its old summary) are ignored; a complete input is copied entirely.
 
-use crate::recorder::write_options;
+use crate::writer::write_options;
 use crate::{RecordError, RecorderOptions};
 use mcap::records::{MessageHeader, Record};
 use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};

@@ -332,6 +332,52 @@ fn tf_chain_composes_to_the_recorded_por_pose_and_to_forward_kinematics() {
     }
 }
 
+/// The pose the recorder exposes for a run summary is the forward kinematics of the cycle's
+/// actual angles (the same bits), in `world` and in `base`; none before the first cycle, for a
+/// cycle with non-finite actual angles, or for an arm that does not exist.
+#[test]
+fn recorder_exposes_the_actual_por_pose_of_the_last_cycle() {
+    let s = setup(2, RATE_HZ);
+    let mut m = common::motion(&s, 2.0);
+    let mut c = common::cycles(&s);
+    let mut rec = McapRecorder::new(Cursor::new(Vec::new()), &s, &RecorderOptions::default())
+        .unwrap();
+    assert_eq!(rec.world_from_por(0), None);
+    assert_eq!(rec.base_from_por(1), None);
+    for k in 0..20u64 {
+        let tick = Tick::new(k, 1.0 / RATE_HZ);
+        m.fill(&tick, &mut c);
+        if k == 7 {
+            c[1].actual.q[3] = f64::NAN;
+        }
+        if k == 9 {
+            // finite angles with a non-finite rate: the pose is known, the cycle is not valid
+            c[0].actual.qd[2] = f64::INFINITY;
+        }
+        rec.record(&tick, &c).unwrap();
+        for (a, arm) in s.arms.iter().enumerate() {
+            let q = c[a].actual.q.as_slice();
+            if q.iter().all(|v| v.is_finite()) {
+                let base_from_por = forward_kinematics(&arm.model, q).unwrap();
+                assert_eq!(rec.base_from_por(a), Some(base_from_por), "arm {a} tick {k}");
+                assert_eq!(
+                    rec.world_from_por(a),
+                    Some(arm.world_from_base * base_from_por),
+                    "arm {a} tick {k}"
+                );
+            } else {
+                assert_eq!(rec.world_from_por(a), None, "arm {a} tick {k}");
+                assert_eq!(rec.base_from_por(a), None, "arm {a} tick {k}");
+            }
+        }
+        assert_eq!(rec.world_from_por(2), None);
+    }
+    // a rejected cycle changes nothing
+    let before = rec.world_from_por(0);
+    assert!(rec.record(&Tick::new(3, 1.0 / RATE_HZ), &c).is_err());
+    assert_eq!(rec.world_from_por(0), before);
+}
+
 #[test]
 fn actual_por_velocity_is_the_time_derivative_of_the_pose() {
     let s = setup(2, RATE_HZ);

@@ -1,6 +1,7 @@
-//! A small closed loop for the tests: source.step -> resolver.step -> plant.step, with the
-//! timing of `rst_core::roles` (the source and resolver read the sensed state at tick k, the
-//! plant integrates over [t_k, t_k + dt]). The executive crate is not used here.
+//! A small closed loop for the tests: kinematics.step -> source.step -> resolver.step ->
+//! plant.step, with the timing of `rst_core::roles` (the kinematics stage, the source and the
+//! resolver read the sensed state at tick k, the plant integrates over [t_k, t_k + dt]). The
+//! executive crate is not used here.
 
 #![allow(dead_code)]
 // Test helpers outside `#[test]` functions: a failed unwrap is a failed test.
@@ -9,10 +10,19 @@
 use nalgebra::{Isometry3, Vector3};
 use rst_arm_sim::{output_for, ArmSim};
 use rst_core::{
-    CommandSource, CommandStatus, JointCommand, JointFlags, Module, Plant, Resolver, TaskCommand,
-    Tick,
+    CommandSource, CommandStatus, JointCommand, JointFlags, JointState, Module, Plant,
+    PoseJacobian, Resolver, ResolverInput, StateKinematics, TaskCommand, Tick,
 };
-use rst_kinematics::{forward_kinematics, ArmModel};
+use rst_kinematics::{forward_kinematics, ArmModel, KinematicsStage};
+
+/// The POR pose and Jacobian of `sensed` on `arm`, as the arm's kinematics stage computes them.
+pub fn kinematics_of(arm: &ArmModel, sensed: &JointState) -> PoseJacobian {
+    let mut out = PoseJacobian::zeros(arm.dof());
+    KinematicsStage::new(arm)
+        .step(&Tick::new(0, 0.08), sensed, &mut out)
+        .unwrap();
+    out
+}
 
 /// A start pose of the K-1607 away from the planar center pose and from singularities [rad].
 pub fn start_q() -> Vec<f64> {
@@ -57,18 +67,24 @@ pub fn run(
     plant.initial(&mut out).unwrap();
     let mut cmd = TaskCommand::default();
     let mut jcmd = JointCommand::zeros(arm.dof());
+    let mut stage = KinematicsStage::new(arm);
+    let mut kinematics = PoseJacobian::zeros(arm.dof());
     let mut tick = Tick::new(0, dt_s);
+    stage.start(&tick).unwrap();
     source.start(&tick).unwrap();
     resolver.start(&tick).unwrap();
     plant.start(&tick).unwrap();
     let mut trace = Vec::new();
     for _ in 0..max_ticks {
-        source.step(&tick, &out.sensed, &mut cmd).unwrap();
+        stage.step(&tick, &out.sensed, &mut kinematics).unwrap();
+        source
+            .step(&tick, &out.sensed, &kinematics, &mut cmd)
+            .unwrap();
         trace.push(Cycle {
             tick,
             cmd: cmd.clone(),
             actual_por: forward_kinematics(arm, out.actual.q.as_slice()).unwrap(),
-            sensed_por: forward_kinematics(arm, out.sensed.q.as_slice()).unwrap(),
+            sensed_por: kinematics.base_from_por,
             actual_q: out.actual.q.as_slice().to_vec(),
             sensed_q: out.sensed.q.as_slice().to_vec(),
             flags: out.flags.clone(),
@@ -76,7 +92,12 @@ pub fn run(
         if cmd.status.is_terminal() {
             break;
         }
-        resolver.step(&tick, &cmd, &out.sensed, &mut jcmd).unwrap();
+        let input = ResolverInput {
+            command: &cmd,
+            sensed: &out.sensed,
+            kinematics: &kinematics,
+        };
+        resolver.step(&tick, &input, &mut jcmd).unwrap();
         plant.step(&tick, &jcmd, &mut out).unwrap();
         tick = tick.next();
     }
