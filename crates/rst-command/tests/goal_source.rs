@@ -239,12 +239,7 @@ fn bad_sensed_state_is_an_error() {
         "{e}"
     );
     let e = source
-        .step(
-            &Tick::new(0, DT),
-            &good,
-            &PoseJacobian::zeros(6),
-            &mut out,
-        )
+        .step(&Tick::new(0, DT), &good, &PoseJacobian::zeros(6), &mut out)
         .unwrap_err();
     assert!(
         matches!(

@@ -4,7 +4,7 @@
 
 use crate::events::{EventLog, STOP_BITS};
 use crate::msg::{
-    EventsMsg, Events, FlagBits, FlagTest, GoalMsg, JointStateMsg, PorMsg, ReasonNames,
+    Events, EventsMsg, FlagBits, FlagTest, GoalMsg, JointStateMsg, PorMsg, ReasonNames,
     ResolverMsg, Rpy, Time,
 };
 use crate::writer::Out;

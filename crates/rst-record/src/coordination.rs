@@ -49,7 +49,8 @@ impl Coordination {
         let p0 = reference.world_from_por.translation.vector;
         let r0 = reference.world_from_por.rotation;
         self.pairs.clear();
-        let (mut worst_p, mut worst_a, mut worst_dp, mut worst_da) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+        let (mut worst_p, mut worst_a, mut worst_dp, mut worst_da) =
+            (0.0f64, 0.0f64, 0.0f64, 0.0f64);
         let mut any_invalid = !reference.valid;
         for (k, arm) in arms.iter().enumerate().skip(1) {
             let valid = reference.valid && arm.valid;

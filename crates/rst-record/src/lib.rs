@@ -23,9 +23,9 @@ mod writer;
 mod encoding_tests;
 
 pub use error::RecordError;
-pub use read::{read_messages, topic_counts, RecordedMessage};
 pub use events::ArmEventCounts;
 pub use metadata::{metadata_names, PROFILE};
+pub use read::{read_messages, topic_counts, RecordedMessage};
 pub use recorder::{Finished, McapRecorder, RecordReport, SimTime, TopicId};
 pub use recover::{recover, recover_file, RecoverReport};
 pub use setup::{ArmSetup, Compression, Encoding, RecorderOptions, RecorderSetup};

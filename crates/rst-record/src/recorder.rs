@@ -183,8 +183,8 @@ impl<W: Write + Seek> McapRecorder<W> {
                 &res,
             )
             .map_err(map_err)?;
-            let ch_events = add(&mut writer, &schema::events_topic(id), names::EVENTS, &ev)
-                .map_err(map_err)?;
+            let ch_events =
+                add(&mut writer, &schema::events_topic(id), names::EVENTS, &ev).map_err(map_err)?;
             arms.push(ArmState::new(
                 a,
                 ch_joint_state,

@@ -71,7 +71,11 @@ impl<W: Write + Seek> Out<'_, W> {
 
     /// `msg` serialised as JSON on channel `ch`, whatever the encoding (the JSON-schema channels:
     /// `/scene`, `/log`, the custom topics).
-    pub fn emit_json<T: Serialize + ?Sized>(&mut self, ch: u16, msg: &T) -> Result<(), RecordError> {
+    pub fn emit_json<T: Serialize + ?Sized>(
+        &mut self,
+        ch: u16,
+        msg: &T,
+    ) -> Result<(), RecordError> {
         self.buf.clear();
         serde_json::to_writer(&mut *self.buf, msg)?;
         self.write_payload(ch)

@@ -340,8 +340,8 @@ fn recorder_exposes_the_actual_por_pose_of_the_last_cycle() {
     let s = setup(2, RATE_HZ);
     let mut m = common::motion(&s, 2.0);
     let mut c = common::cycles(&s);
-    let mut rec = McapRecorder::new(Cursor::new(Vec::new()), &s, &RecorderOptions::default())
-        .unwrap();
+    let mut rec =
+        McapRecorder::new(Cursor::new(Vec::new()), &s, &RecorderOptions::default()).unwrap();
     assert_eq!(rec.world_from_por(0), None);
     assert_eq!(rec.base_from_por(1), None);
     for k in 0..20u64 {
@@ -359,7 +359,11 @@ fn recorder_exposes_the_actual_por_pose_of_the_last_cycle() {
             let q = c[a].actual.q.as_slice();
             if q.iter().all(|v| v.is_finite()) {
                 let base_from_por = forward_kinematics(&arm.model, q).unwrap();
-                assert_eq!(rec.base_from_por(a), Some(base_from_por), "arm {a} tick {k}");
+                assert_eq!(
+                    rec.base_from_por(a),
+                    Some(base_from_por),
+                    "arm {a} tick {k}"
+                );
                 assert_eq!(
                     rec.world_from_por(a),
                     Some(arm.world_from_base * base_from_por),
