@@ -237,7 +237,7 @@ impl ArmState {
         };
         out.emit_as(self.ch_resolver, &res, |b| res.proto(b))?;
 
-        if !self.events.is_empty() {
+        if !self.events.events.is_empty() {
             let ev = EventsMsg {
                 timestamp: t,
                 tick,
