@@ -2,27 +2,22 @@
 
 use crate::params::Params;
 use crate::svd::TaskSvd;
-use rst_core::{
-    JointCommand, JointState, Module, ModuleError, Reasons, Resolver, TaskCommand, TaskMask, Tick,
-};
-use rst_kinematics::{ArmModel, Kinematics};
-use rst_resolve::shared::{
-    check_sizes, inputs_finite, mark_stops, non_finite_command, rate_limits, scale_to_rate_limits,
-};
-use rst_resolve::solver::{masked_norm, task_residual};
+use rst_core::{Diagnostics, JointCommand, Module, ModuleError, Resolver, ResolverInput, Tick};
+use rst_kinematics::ArmModel;
+use rst_resolve::shared::{Outcome, StepFrame, Tolerances};
 
 /// Damped least squares: `qd = sum_i v_i sigma_i / (sigma_i^2 + lambda^2) u_i^T x_dot` over the
 /// SVD `J = U S V^T` of the (masked) Jacobian, which minimises
 /// `|J qd - x_dot|^2 + lambda^2 |qd|^2` (Wampler 1986; Nakamura and Hanafusa 1986). With
 /// `lambda = 0` it is the Moore-Penrose pseudoinverse `J^+ x_dot`, with singular values below
-/// `rank_tolerance * sigma_max` treated as zero.
+/// `rank_tolerance * sigma_max` treated as zero. The SVD that solves also gives the exact
+/// singular values, so its diagnostics are exact with either [`Diagnostics`] setting.
 #[derive(Clone, Debug)]
 pub struct Dls {
-    arm: ArmModel,
     params: Params,
-    kin: Kinematics,
+    frame: StepFrame,
     svd: TaskSvd,
-    limits: Vec<f64>,
+    diagnostics: Diagnostics,
 }
 
 impl Dls {
@@ -35,18 +30,28 @@ impl Dls {
                 reason: format!("needs at least 6 joints, the arm has {}", arm.dof()),
             });
         }
+        let tolerances = Tolerances {
+            residual_tolerance: params.residual_tolerance,
+            condition_warning: params.condition_warning,
+            stop_tolerance_rad: params.stop_tolerance_rad,
+            limit_rates: params.limit_rates,
+        };
         Ok(Self {
-            arm: arm.clone(),
             params: params.clone(),
-            kin: Kinematics::new(arm),
+            frame: StepFrame::new(arm, tolerances),
             svd: TaskSvd::new(arm.dof()),
-            limits: rate_limits(arm.joints()),
+            diagnostics: Diagnostics::default(),
         })
     }
 
     /// The parameters it was built with.
     pub fn params(&self) -> &Params {
         &self.params
+    }
+
+    /// The diagnostics setting (exact either way; see [`Dls`]).
+    pub fn diagnostics(&self) -> Diagnostics {
+        self.diagnostics
     }
 }
 
@@ -60,29 +65,17 @@ impl Resolver for Dls {
     fn step(
         &mut self,
         _tick: &Tick,
-        cmd: &TaskCommand,
-        state: &JointState,
+        input: &ResolverInput<'_>,
         out: &mut JointCommand,
     ) -> Result<(), ModuleError> {
-        let n = self.arm.dof();
-        check_sizes(n, state, out)?;
-        if !inputs_finite(cmd, state) {
-            non_finite_command(out);
+        if !self.frame.begin(input, out)? {
             return Ok(());
         }
-        self.kin
-            .update(&self.arm, state.q.as_slice())
-            .map_err(|e| ModuleError::Other(Box::new(e)))?;
-        let d = &mut out.diagnostics;
-        d.reset();
-        d.weights.fill(1.0);
-        let mask = cmd.mask;
+        out.diagnostics.weights.fill(1.0);
+        let mask = input.command.mask;
         let rows = mask.count();
-        if mask != TaskMask::FULL {
-            d.reasons.insert(Reasons::MASKED);
-        }
-        let jac = self.kin.jacobian();
-        let mut xdot = cmd.twist_por_in_base;
+        let jac = &input.kinematics.jac_por_in_base;
+        let mut xdot = input.command.twist_por_in_base;
         for k in 0..6 {
             if !mask.is_active(k) {
                 xdot[k] = 0.0;
@@ -97,7 +90,6 @@ impl Resolver for Dls {
         };
         let lambda = self.params.damping;
         let cutoff = self.params.rank_tolerance * sigma_max;
-        let mut non_finite = false;
         if lambda > 0.0 {
             let l2 = lambda * lambda;
             self.svd.apply(
@@ -112,57 +104,36 @@ impl Resolver for Dls {
                 &mut out.qd,
             );
         }
+        let mut non_finite = false;
         if out.qd.iter().any(|v| !v.is_finite()) {
             out.qd.fill(0.0);
             non_finite = true;
         }
-
-        let xdot_norm = masked_norm(&xdot, mask);
-        let solve_residual = task_residual(jac, &out.qd, &xdot, mask);
-        if solve_residual > self.params.residual_tolerance * xdot_norm || non_finite {
-            d.reasons.insert(Reasons::RESIDUAL);
-        }
-        if lambda > 0.0 {
-            d.reasons.insert(Reasons::DAMPED);
-        }
-        d.sigma_min = sigma_min;
-        d.condition = if rows == 0 {
+        let condition = if rows == 0 {
             1.0
         } else if sigma_min > 0.0 {
             sigma_max / sigma_min
         } else {
             f64::INFINITY
         };
-        if d.condition > self.params.condition_warning {
-            d.reasons.insert(Reasons::NEAR_SINGULAR);
-        }
-        d.manipulability = if rows == 0 {
-            0.0
-        } else {
-            active.iter().map(|s| s.max(0.0)).product()
+        let outcome = Outcome {
+            sigma_min,
+            condition,
+            manipulability: if rows == 0 {
+                0.0
+            } else {
+                active.iter().map(|s| s.max(0.0)).product()
+            },
+            arm_condition: condition,
+            damping: lambda,
+            failed: non_finite,
         };
-        d.damping = lambda;
-
-        if mark_stops(
-            self.arm.joints(),
-            &state.q,
-            &out.qd,
-            self.params.stop_tolerance_rad,
-            &mut d.at_stop,
-        ) {
-            d.reasons.insert(Reasons::AT_STOP);
-        }
-        if self.params.limit_rates {
-            d.rate_scale = scale_to_rate_limits(&mut out.qd, &self.limits);
-            if d.rate_scale < 1.0 {
-                d.reasons.insert(Reasons::RATE_LIMITED);
-            }
-        }
-        d.residual = if d.rate_scale < 1.0 {
-            task_residual(jac, &out.qd, &cmd.twist_por_in_base, mask)
-        } else {
-            solve_residual
-        };
+        self.frame.stops(&input.sensed.q, None, out, |_, _| {});
+        self.frame.finish(jac, input.command, &outcome, out);
         Ok(())
+    }
+
+    fn set_diagnostics(&mut self, diagnostics: Diagnostics) {
+        self.diagnostics = diagnostics;
     }
 }

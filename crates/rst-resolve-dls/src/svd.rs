@@ -78,11 +78,6 @@ impl TaskSvd {
         &self.sigma.as_slice()[..self.rows]
     }
 
-    /// Left singular vectors (columns), 6 x 6.
-    pub fn u(&self) -> &Matrix6<f64> {
-        &self.u
-    }
-
     /// `qd = V diag(g) U^T x_dot`, with `g_i = gain(sigma_i)` (for example `1 / sigma` or
     /// `sigma / (sigma^2 + lambda^2)`), written into `qd` (dof entries).
     pub fn apply(&self, xdot: &Vector6<f64>, gain: impl Fn(f64) -> f64, qd: &mut DVector<f64>) {

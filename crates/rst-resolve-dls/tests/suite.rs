@@ -56,13 +56,15 @@ fn resolve(params: &Params, q: &[f64], t: Vector6<f64>) -> JointCommand {
         twist_por_in_base: t,
         ..TaskCommand::default()
     };
-    r.step(
-        &Tick::new(0, 0.08),
-        &cmd,
-        &JointState::at_rest(DVector::from_column_slice(q)),
-        &mut out,
-    )
-    .unwrap();
+    rst_testkit::ResolverDriver::new(&arm)
+        .step(
+            &mut r,
+            &Tick::new(0, 0.08),
+            &cmd,
+            &JointState::at_rest(DVector::from_column_slice(q)),
+            &mut out,
+        )
+        .unwrap();
     out
 }
 

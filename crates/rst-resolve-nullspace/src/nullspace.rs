@@ -2,14 +2,10 @@
 
 use crate::params::{CenterWeights, Params};
 use nalgebra::{DVector, Vector6};
-use rst_core::{
-    JointCommand, JointState, Module, ModuleError, Reasons, Resolver, TaskCommand, TaskMask, Tick,
-};
-use rst_kinematics::{ArmModel, Kinematics};
-use rst_resolve::shared::{
-    check_sizes, inputs_finite, mark_stops, non_finite_command, rate_limits, scale_to_rate_limits,
-};
-use rst_resolve::solver::{masked_norm, task_residual};
+use rst_core::{Diagnostics, JointCommand, Module, ModuleError, Resolver, ResolverInput, Tick};
+use rst_kinematics::ArmModel;
+use rst_resolve::shared::{Outcome, StepFrame, Tolerances};
+use rst_resolve::solver::SolveInput;
 use rst_resolve::{Damping, WeightedSolver};
 
 /// Liegeois' resolution (1977): `qd = J^+ x_dot + (I - J^+ J) z` with the projected gradient
@@ -22,15 +18,14 @@ use rst_resolve::{Damping, WeightedSolver};
 /// singularities): one factorisation, no explicit projector.
 #[derive(Clone, Debug)]
 pub struct Nullspace {
-    arm: ArmModel,
     params: Params,
-    kin: Kinematics,
+    frame: StepFrame,
     solver: WeightedSolver,
+    diagnostics: Diagnostics,
     center_weights: Vec<f64>,
     centers: Vec<f64>,
     ones: Vec<f64>,
     z: DVector<f64>,
-    limits: Vec<f64>,
 }
 
 impl Nullspace {
@@ -64,16 +59,21 @@ impl Nullspace {
                 half.iter().map(|h| (h_min / h).powi(2)).collect()
             }
         };
+        let tolerances = Tolerances {
+            residual_tolerance: params.residual_tolerance,
+            condition_warning: params.condition_warning,
+            stop_tolerance_rad: params.stop_tolerance_rad,
+            limit_rates: params.limit_rates,
+        };
         Ok(Self {
-            arm: arm.clone(),
             params: params.clone(),
-            kin: Kinematics::new(arm),
+            frame: StepFrame::new(arm, tolerances),
             solver: WeightedSolver::new(n),
+            diagnostics: Diagnostics::default(),
             center_weights,
             centers: arm.joints().iter().map(|j| j.center_rad).collect(),
             ones: vec![1.0; n],
             z: DVector::zeros(n),
-            limits: rate_limits(arm.joints()),
         })
     }
 
@@ -111,36 +111,23 @@ impl Resolver for Nullspace {
     fn step(
         &mut self,
         _tick: &Tick,
-        cmd: &TaskCommand,
-        state: &JointState,
+        input: &ResolverInput<'_>,
         out: &mut JointCommand,
     ) -> Result<(), ModuleError> {
-        let n = self.arm.dof();
-        check_sizes(n, state, out)?;
-        if !inputs_finite(cmd, state) {
-            non_finite_command(out);
+        if !self.frame.begin(input, out)? {
             return Ok(());
         }
-        self.kin
-            .update(&self.arm, state.q.as_slice())
-            .map_err(|e| ModuleError::Other(Box::new(e)))?;
         gradient_step(
             self.params.gain_per_s,
             &self.center_weights,
             &self.centers,
-            state.q.as_slice(),
+            input.sensed.q.as_slice(),
             &mut self.z,
         );
         let z = &self.z;
-        let d = &mut out.diagnostics;
-        d.reset();
-        d.weights.fill(1.0);
-        let mask = cmd.mask;
-        if mask != TaskMask::FULL {
-            d.reasons.insert(Reasons::MASKED);
-        }
-        let jac = self.kin.jacobian();
-        let xdot = cmd.twist_por_in_base;
+        out.diagnostics.weights.fill(1.0);
+        let jac = &input.kinematics.jac_por_in_base;
+        let xdot = input.command.twist_por_in_base;
         // b = x_dot - J z, then qd = z + J^+ b.
         let mut b: Vector6<f64> = xdot;
         for (i, zi) in z.iter().enumerate() {
@@ -150,9 +137,17 @@ impl Resolver for Nullspace {
             threshold: self.params.damping_threshold,
             max: self.params.max_damping,
         };
-        let report = self
-            .solver
-            .solve(jac, &self.ones, true, &b, mask, damping, &mut out.qd);
+        let solve = SolveInput {
+            jac,
+            inv_weights: &self.ones,
+            unity: true,
+            xdot: &b,
+            mask: input.command.mask,
+            damping,
+            condition_warning: self.params.condition_warning,
+            diagnostics: self.diagnostics,
+        };
+        let report = self.solver.solve(&solve, &mut out.qd);
         // Near a singularity the damped J^+ no longer projects z exactly onto the null space,
         // so z would disturb the POR: fade it out as the damping rises, f = (1 - lambda /
         // lambda_max)^2 (1 undamped, 0 at a singularity; continuous like lambda).
@@ -171,50 +166,26 @@ impl Resolver for Nullspace {
                     b -= jac.fixed_view::<6, 1>(0, i) * (*zi * fade);
                 }
                 self.solver
-                    .solve(jac, &self.ones, true, &b, mask, damping, &mut out.qd);
+                    .solve(&SolveInput { xdot: &b, ..solve }, &mut out.qd);
             }
             out.qd.axpy(fade, z, 1.0);
         } else {
             // qd = J^+ x_dot alone.
-            self.solver
-                .solve(jac, &self.ones, true, &xdot, mask, damping, &mut out.qd);
+            self.solver.solve(
+                &SolveInput {
+                    xdot: &xdot,
+                    ..solve
+                },
+                &mut out.qd,
+            );
         }
-
-        let xdot_norm = masked_norm(&xdot, mask);
-        let solve_residual = task_residual(jac, &out.qd, &xdot, mask);
-        if solve_residual > self.params.residual_tolerance * xdot_norm || report.regularised {
-            d.reasons.insert(Reasons::RESIDUAL);
-        }
-        if report.damping > 0.0 {
-            d.reasons.insert(Reasons::DAMPED);
-        }
-        if report.condition > self.params.condition_warning {
-            d.reasons.insert(Reasons::NEAR_SINGULAR);
-        }
-        if mark_stops(
-            self.arm.joints(),
-            &state.q,
-            &out.qd,
-            self.params.stop_tolerance_rad,
-            &mut d.at_stop,
-        ) {
-            d.reasons.insert(Reasons::AT_STOP);
-        }
-        if self.params.limit_rates {
-            d.rate_scale = scale_to_rate_limits(&mut out.qd, &self.limits);
-            if d.rate_scale < 1.0 {
-                d.reasons.insert(Reasons::RATE_LIMITED);
-            }
-        }
-        d.residual = if d.rate_scale < 1.0 {
-            task_residual(jac, &out.qd, &xdot, mask)
-        } else {
-            solve_residual
-        };
-        d.sigma_min = report.sigma_min;
-        d.condition = report.condition;
-        d.manipulability = report.manipulability;
-        d.damping = report.damping;
+        self.frame.stops(&input.sensed.q, None, out, |_, _| {});
+        self.frame
+            .finish(jac, input.command, &Outcome::from(&report), out);
         Ok(())
+    }
+
+    fn set_diagnostics(&mut self, diagnostics: Diagnostics) {
+        self.diagnostics = diagnostics;
     }
 }

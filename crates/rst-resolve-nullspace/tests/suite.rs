@@ -74,13 +74,15 @@ fn resolve(params: &Params, q: &[f64], t: Vector6<f64>, mask: TaskMask) -> Joint
         mask,
         ..TaskCommand::default()
     };
-    r.step(
-        &Tick::new(0, 0.08),
-        &cmd,
-        &JointState::at_rest(DVector::from_column_slice(q)),
-        &mut out,
-    )
-    .unwrap();
+    rst_testkit::ResolverDriver::new(&arm)
+        .step(
+            &mut r,
+            &Tick::new(0, 0.08),
+            &cmd,
+            &JointState::at_rest(DVector::from_column_slice(q)),
+            &mut out,
+        )
+        .unwrap();
     out
 }
 
@@ -163,7 +165,14 @@ fn self_motion_centers_the_arm_without_moving_the_por() {
     let mut h_prev = h0;
     let mut qd_first = 0.0;
     for k in 0..3000 {
-        r.step(&Tick::new(k, dt), &TaskCommand::default(), &state, &mut out)
+        rst_testkit::ResolverDriver::new(&arm)
+            .step(
+                &mut r,
+                &Tick::new(k, dt),
+                &TaskCommand::default(),
+                &state,
+                &mut out,
+            )
             .unwrap();
         if k == 0 {
             qd_first = out.qd.norm();

@@ -1,10 +1,13 @@
-//! `resolve/whitney/<arm>`: one control cycle of the unity-weighted Whitney resolver, FK +
-//! Jacobian + weights + solve + diagnostics, on the K-1607 and the generated chains.
+//! `resolve/whitney/<arm>`: one control cycle of one arm with the unity-weighted Whitney
+//! resolver, the kinematics stage's FK + Jacobian, then weights + solve + diagnostics (cheap
+//! mode), on the K-1607 and the generated chains.
 //! Also `resolve_parts/*`: the pieces of a K-1607 cycle, to show where the time goes.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::{Matrix6, Vector6};
+use rst_core::Diagnostics;
 use rst_kinematics::Kinematics;
+use rst_resolve::solver::SolveInput;
 use rst_resolve::{Damping, Params, WeightedSolver, Whitney};
 use rst_testkit::bench::bench_resolver_cycle;
 use rst_testkit::resolver_suite::sample_poses;
@@ -16,8 +19,8 @@ fn whitney(c: &mut Criterion) {
     });
 }
 
-/// The pieces of one K-1607 cycle: kinematics alone, the solve alone, and the eigenvalues
-/// alone (the exact diagnostics).
+/// The pieces of one K-1607 cycle: kinematics alone, the solve alone (cheap diagnostics), and
+/// the eigenvalues alone (the exact diagnostics).
 fn parts(c: &mut Criterion) {
     let arm = rst_testkit::k1607();
     let poses = sample_poses(&arm, 64, 7);
@@ -44,16 +47,17 @@ fn parts(c: &mut Criterion) {
     group.bench_function("solve/k1607", |b| {
         b.iter(|| {
             k = (k + 1) % jacs.len();
-            let r = solver.solve(
-                black_box(&jacs[k]),
-                &inv_w,
-                true,
-                &xdot,
-                rst_core::TaskMask::FULL,
+            let input = SolveInput {
+                jac: black_box(&jacs[k]),
+                inv_weights: &inv_w,
+                unity: true,
+                xdot: &xdot,
+                mask: rst_core::TaskMask::FULL,
                 damping,
-                &mut qd,
-            );
-            black_box(r.sigma_min)
+                condition_warning: 100.0,
+                diagnostics: Diagnostics::Cheap,
+            };
+            black_box(solver.solve(&input, &mut qd).sigma_min)
         })
     });
     let grams: Vec<Matrix6<f64>> = jacs.iter().map(|j| j * j.transpose()).collect();
@@ -61,12 +65,6 @@ fn parts(c: &mut Criterion) {
         b.iter(|| {
             k = (k + 1) % grams.len();
             black_box(black_box(&grams[k]).symmetric_eigenvalues()[0])
-        })
-    });
-    group.bench_function("eigenvalues_eigen6/k1607", |b| {
-        b.iter(|| {
-            k = (k + 1) % grams.len();
-            black_box(rst_resolve::eigen6::symmetric_eigenvalues6(black_box(&grams[k]))[0])
         })
     });
     group.bench_function("eigen_extremes/k1607", |b| {
@@ -123,16 +121,17 @@ fn parts_chain100(c: &mut Criterion) {
     group.bench_function("solve/chain100", |b| {
         b.iter(|| {
             k = (k + 1) % jacs.len();
-            let r = solver.solve(
-                black_box(&jacs[k]),
-                &inv_w,
-                true,
-                &xdot,
-                rst_core::TaskMask::FULL,
+            let input = SolveInput {
+                jac: black_box(&jacs[k]),
+                inv_weights: &inv_w,
+                unity: true,
+                xdot: &xdot,
+                mask: rst_core::TaskMask::FULL,
                 damping,
-                &mut qd,
-            );
-            black_box(r.sigma_min)
+                condition_warning: 100.0,
+                diagnostics: Diagnostics::Cheap,
+            };
+            black_box(solver.solve(&input, &mut qd).sigma_min)
         })
     });
     group.finish();

@@ -165,6 +165,16 @@ impl Params {
         Ok(())
     }
 
+    /// The tolerances of the shared step prologue and epilogue.
+    pub fn tolerances(&self) -> crate::shared::Tolerances {
+        crate::shared::Tolerances {
+            residual_tolerance: self.residual_tolerance,
+            condition_warning: self.condition_warning,
+            stop_tolerance_rad: self.stop_tolerance_rad,
+            limit_rates: self.limit_rates,
+        }
+    }
+
     /// The damping rule of these parameters.
     pub fn damping(&self) -> crate::Damping {
         crate::Damping {

@@ -1,9 +1,200 @@
 //! Pieces every formulation applies around its own solve, so that all of them check inputs,
-//! limit rates, report stops and fill diagnostics the same way.
+//! limit rates, report stops and fill diagnostics the same way: a formulation's step is
+//! [`StepFrame::begin`] (sizes, finiteness, reset, `masked`), its own solve,
+//! [`StepFrame::stops`] (report joints driven into a hardstop, optionally lock them and
+//! resolve) and [`StepFrame::finish`] (residual, reason flags, rate scaling, diagnostics).
 
-use nalgebra::DVector;
-use rst_core::{JointCommand, JointState, ModuleError, Reasons, TaskCommand};
-use rst_kinematics::Joint;
+use crate::solver::{masked_norm, task_residual, SolveReport};
+use nalgebra::{DVector, Matrix6xX, Vector6};
+use rst_core::{
+    JointCommand, JointState, ModuleError, Reasons, ResolverInput, TaskCommand, TaskMask,
+};
+use rst_kinematics::{ArmModel, Joint};
+
+/// The tolerances of a formulation's prologue and epilogue (from its `Params`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Tolerances {
+    /// Residual `|J qd - x_dot|` relative to `|x_dot|` above which the cycle is flagged
+    /// `residual`, > 0 (dimensionless).
+    pub residual_tolerance: f64,
+    /// Arm condition number above which the cycle is flagged `near_singular`, > 1.
+    pub condition_warning: f64,
+    /// A joint within this distance of a hardstop is at it \[rad\], >= 0.
+    pub stop_tolerance_rad: f64,
+    /// Scale the whole rate vector down to the model's rate limits.
+    pub limit_rates: bool,
+}
+
+/// What a formulation's solve found, for [`StepFrame::finish`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Outcome {
+    /// Smallest singular value of the (weighted) Jacobian, as reported.
+    pub sigma_min: f64,
+    /// Its condition number, as reported.
+    pub condition: f64,
+    /// `sqrt(det(J J^T))` over the active rows.
+    pub manipulability: f64,
+    /// The arm condition number the `near_singular` flag is judged on.
+    pub arm_condition: f64,
+    /// The damping factor used (0 = the exact law); `damped` when positive.
+    pub damping: f64,
+    /// The solve had to be regularised or gave a non-finite result (flagged `residual`).
+    pub failed: bool,
+}
+
+impl From<&SolveReport> for Outcome {
+    fn from(r: &SolveReport) -> Self {
+        Self {
+            sigma_min: r.sigma_min,
+            condition: r.condition,
+            manipulability: r.manipulability,
+            arm_condition: r.arm_condition,
+            damping: r.damping,
+            failed: r.regularised,
+        }
+    }
+}
+
+/// The shared prologue and epilogue of a formulation's step, with the arm's limits and the
+/// formulation's tolerances. Allocation-free after construction.
+#[derive(Clone, Debug)]
+pub struct StepFrame {
+    dof: usize,
+    joints: Vec<Joint>,
+    limits: Vec<f64>,
+    scratch_stop: Vec<bool>,
+    tolerances: Tolerances,
+}
+
+impl StepFrame {
+    /// A frame for `arm` with `tolerances`.
+    pub fn new(arm: &ArmModel, tolerances: Tolerances) -> Self {
+        Self {
+            dof: arm.dof(),
+            joints: arm.joints().to_vec(),
+            limits: rate_limits(arm.joints()),
+            scratch_stop: vec![false; arm.dof()],
+            tolerances,
+        }
+    }
+
+    /// The tolerances it applies.
+    pub fn tolerances(&self) -> &Tolerances {
+        &self.tolerances
+    }
+
+    /// The prologue: check the sizes of the state, the kinematics and the output (an error if
+    /// any differs from the arm's dof); on a non-finite twist or `q`, write the zero command
+    /// ([`non_finite_command`]) and return `false` (the step is done); else reset the
+    /// diagnostics, flag `masked` for a partial task and return `true` (go on and solve).
+    pub fn begin(
+        &self,
+        input: &ResolverInput<'_>,
+        out: &mut JointCommand,
+    ) -> Result<bool, ModuleError> {
+        check_sizes(self.dof, input.sensed, out)?;
+        let got = input.kinematics.dof();
+        if got != self.dof {
+            return Err(ModuleError::DofMismatch {
+                expected: self.dof,
+                got,
+            });
+        }
+        if !inputs_finite(input.command, input.sensed) {
+            non_finite_command(out);
+            return Ok(false);
+        }
+        let d = &mut out.diagnostics;
+        d.reset();
+        if input.command.mask != TaskMask::FULL {
+            d.reasons.insert(Reasons::MASKED);
+        }
+        Ok(true)
+    }
+
+    /// Mark the joints within the stop tolerance of a hardstop and commanded into it (flag
+    /// `at_stop`). With `lock = Some(inv_weights)`, lock the offending joints (`A^-1` entry 0)
+    /// and call `resolve(inv_weights, qd)` again, until no unlocked joint is driven into a stop
+    /// (at most one pass per joint; flag `joint_locked`); a joint stays marked once marked.
+    pub fn stops(
+        &mut self,
+        q: &DVector<f64>,
+        lock: Option<&mut [f64]>,
+        out: &mut JointCommand,
+        mut resolve: impl FnMut(&[f64], &mut DVector<f64>),
+    ) {
+        let tol = self.tolerances.stop_tolerance_rad;
+        let d = &mut out.diagnostics;
+        if !mark_stops(&self.joints, q, &out.qd, tol, &mut d.at_stop) {
+            return;
+        }
+        d.reasons.insert(Reasons::AT_STOP);
+        let Some(inv_w) = lock else {
+            return;
+        };
+        for _ in 0..self.dof {
+            let mut locked_any = false;
+            for (i, w) in inv_w.iter_mut().enumerate() {
+                if d.at_stop[i] && *w != 0.0 {
+                    *w = 0.0;
+                    locked_any = true;
+                }
+            }
+            if !locked_any {
+                break;
+            }
+            d.reasons.insert(Reasons::JOINT_LOCKED);
+            resolve(inv_w, &mut out.qd);
+            mark_stops(&self.joints, q, &out.qd, tol, &mut self.scratch_stop);
+            for (a, b) in d.at_stop.iter_mut().zip(&self.scratch_stop) {
+                *a |= *b;
+            }
+        }
+    }
+
+    /// The epilogue, after the solve and [`StepFrame::stops`]: flag `residual` (relative
+    /// residual above tolerance, or `outcome.failed`), `damped`, `near_singular`; scale the
+    /// rates to their limits (flag `rate_limited`); write the residual after every alteration
+    /// and the outcome's singular values, manipulability and damping.
+    pub fn finish(
+        &self,
+        jac: &Matrix6xX<f64>,
+        command: &TaskCommand,
+        outcome: &Outcome,
+        out: &mut JointCommand,
+    ) {
+        let t = &self.tolerances;
+        let xdot: &Vector6<f64> = &command.twist_por_in_base;
+        let mask = command.mask;
+        let d = &mut out.diagnostics;
+        let xdot_norm = masked_norm(xdot, mask);
+        let solve_residual = task_residual(jac, &out.qd, xdot, mask);
+        if solve_residual > t.residual_tolerance * xdot_norm || outcome.failed {
+            d.reasons.insert(Reasons::RESIDUAL);
+        }
+        if outcome.damping > 0.0 {
+            d.reasons.insert(Reasons::DAMPED);
+        }
+        if outcome.arm_condition > t.condition_warning {
+            d.reasons.insert(Reasons::NEAR_SINGULAR);
+        }
+        if t.limit_rates {
+            d.rate_scale = scale_to_rate_limits(&mut out.qd, &self.limits);
+            if d.rate_scale < 1.0 {
+                d.reasons.insert(Reasons::RATE_LIMITED);
+            }
+        }
+        d.residual = if d.rate_scale < 1.0 {
+            task_residual(jac, &out.qd, xdot, mask)
+        } else {
+            solve_residual
+        };
+        d.sigma_min = outcome.sigma_min;
+        d.condition = outcome.condition;
+        d.manipulability = outcome.manipulability;
+        d.damping = outcome.damping;
+    }
+}
 
 /// Check that the state and the caller-owned output are sized for `dof` joints (a step never
 /// resizes its output).

@@ -1,32 +1,27 @@
 //! The Whitney resolver: the paper's Eq. 8 behind the `Resolver` role.
 
 use crate::params::Params;
-use crate::shared::{
-    check_sizes, inputs_finite, mark_stops, non_finite_command, rate_limits, scale_to_rate_limits,
-};
-use crate::solver::{masked_norm, task_residual, WeightedSolver};
+use crate::shared::{Outcome, StepFrame};
+use crate::solver::{SolveInput, WeightedSolver};
 use crate::weighting::WeightState;
-use rst_core::{
-    JointCommand, JointState, Module, ModuleError, Reasons, Resolver, TaskCommand, TaskMask, Tick,
-};
-use rst_kinematics::{ArmModel, Kinematics};
+use rst_core::{Diagnostics, JointCommand, Module, ModuleError, Resolver, ResolverInput, Tick};
+use rst_kinematics::ArmModel;
 
 /// Whitney's weighted resolved-rate law (Bailey, Quiocho and Cleghorn, Eq. 8):
 /// `qd = A^-1 J^T (J A^-1 J^T)^-1 x_dot`, the joint rates that meet the commanded POR twist
 /// `x_dot` while minimising `qd^T A qd / 2` (Eq. 3), with `A` diagonal and chosen by a
-/// [`crate::Weighting`]. Built by [`Whitney::new`]; [`Resolver::step`] computes FK, the
-/// Jacobian, the weights and the solve without allocating.
+/// [`crate::Weighting`]. Built by [`Whitney::new`]; [`Resolver::step`] reads the Jacobian of
+/// the sensed state from its input and computes the weights and the solve without allocating.
 #[derive(Clone, Debug)]
 pub struct Whitney {
     arm: ArmModel,
     params: Params,
-    kin: Kinematics,
+    frame: StepFrame,
     solver: WeightedSolver,
     weighting: WeightState,
+    diagnostics: Diagnostics,
     raw_w: Vec<f64>,
     inv_w: Vec<f64>,
-    limits: Vec<f64>,
-    scratch_stop: Vec<bool>,
 }
 
 impl Whitney {
@@ -39,13 +34,12 @@ impl Whitney {
         Ok(Self {
             arm: arm.clone(),
             params: params.clone(),
-            kin: Kinematics::new(arm),
+            frame: StepFrame::new(arm, params.tolerances()),
             solver: WeightedSolver::new(n),
             weighting,
+            diagnostics: Diagnostics::default(),
             raw_w: vec![1.0; n],
             inv_w: vec![1.0; n],
-            limits: rate_limits(arm.joints()),
-            scratch_stop: vec![false; n],
         })
     }
 
@@ -57,11 +51,6 @@ impl Whitney {
     /// The arm it was built for.
     pub fn arm(&self) -> &ArmModel {
         &self.arm
-    }
-
-    /// The kinematics of the last step (FK and Jacobian at the sensed `q`).
-    pub fn kinematics(&self) -> &Kinematics {
-        &self.kin
     }
 }
 
@@ -80,32 +69,21 @@ impl Resolver for Whitney {
     fn step(
         &mut self,
         _tick: &Tick,
-        cmd: &TaskCommand,
-        state: &JointState,
+        input: &ResolverInput<'_>,
         out: &mut JointCommand,
     ) -> Result<(), ModuleError> {
-        let n = self.arm.dof();
-        check_sizes(n, state, out)?;
-        if !inputs_finite(cmd, state) {
-            non_finite_command(out);
+        if !self.frame.begin(input, out)? {
             return Ok(());
         }
-        self.kin
-            .update(&self.arm, state.q.as_slice())
-            .map_err(|e| ModuleError::Other(Box::new(e)))?;
-        let joints = self.arm.joints();
+        let n = self.arm.dof();
+        let state = input.sensed;
         let d = &mut out.diagnostics;
-        d.reset();
-        let mask = cmd.mask;
-        if mask != TaskMask::FULL {
-            d.reasons.insert(Reasons::MASKED);
-        }
 
         // Weights, normalised to a largest weight of exactly 1 (A^-1 >= 1, so the weighted
         // Jacobian's singular values are at least the arm's: damping starts only near a
         // singularity of the arm, whatever the weights).
         self.weighting.compute(
-            joints,
+            self.arm.joints(),
             state.q.as_slice(),
             state.qd.as_slice(),
             &mut self.raw_w,
@@ -118,74 +96,43 @@ impl Resolver for Whitney {
             unity &= self.inv_w[i] == 1.0;
         }
 
-        let xdot = cmd.twist_por_in_base;
-        let jac = self.kin.jacobian();
-        let damping = self.params.damping();
-        let mut report =
-            self.solver
-                .solve(jac, &self.inv_w, unity, &xdot, mask, damping, &mut out.qd);
-
-        let tol = self.params.stop_tolerance_rad;
-        if mark_stops(joints, &state.q, &out.qd, tol, &mut d.at_stop) {
-            d.reasons.insert(Reasons::AT_STOP);
-            if self.params.lock_at_stop {
-                // Lock the offending joints (A^-1 entry 0) and resolve again, until no unlocked
-                // joint is driven into a stop; at most one pass per joint.
-                for _ in 0..n {
-                    let mut locked_any = false;
-                    for i in 0..n {
-                        if d.at_stop[i] && self.inv_w[i] != 0.0 {
-                            self.inv_w[i] = 0.0;
-                            locked_any = true;
-                        }
-                    }
-                    if !locked_any {
-                        break;
-                    }
-                    d.reasons.insert(Reasons::JOINT_LOCKED);
-                    report = self.solver.solve(
-                        jac,
-                        &self.inv_w,
-                        false,
-                        &xdot,
-                        mask,
-                        damping,
-                        &mut out.qd,
-                    );
-                    mark_stops(joints, &state.q, &out.qd, tol, &mut self.scratch_stop);
-                    for (a, b) in d.at_stop.iter_mut().zip(&self.scratch_stop) {
-                        *a |= *b;
-                    }
-                }
-            }
-        }
-
-        let xdot_norm = masked_norm(&xdot, mask);
-        let solve_residual = task_residual(jac, &out.qd, &xdot, mask);
-        if solve_residual > self.params.residual_tolerance * xdot_norm || report.regularised {
-            d.reasons.insert(Reasons::RESIDUAL);
-        }
-        if report.damping > 0.0 {
-            d.reasons.insert(Reasons::DAMPED);
-        }
-        if report.arm_condition > self.params.condition_warning {
-            d.reasons.insert(Reasons::NEAR_SINGULAR);
-        }
-        if self.params.limit_rates {
-            d.rate_scale = scale_to_rate_limits(&mut out.qd, &self.limits);
-            if d.rate_scale < 1.0 {
-                d.reasons.insert(Reasons::RATE_LIMITED);
-            }
-        }
-        d.residual = if d.rate_scale < 1.0 {
-            task_residual(jac, &out.qd, &xdot, mask)
-        } else {
-            solve_residual
+        // The solve without its weights (also that of the re-solves with locked joints, whose
+        // weights are not unity).
+        let template = SolveInput {
+            jac: &input.kinematics.jac_por_in_base,
+            inv_weights: &[],
+            unity: false,
+            xdot: &input.command.twist_por_in_base,
+            mask: input.command.mask,
+            damping: self.params.damping(),
+            condition_warning: self.params.condition_warning,
+            diagnostics: self.diagnostics,
         };
-        d.sigma_min = report.sigma_min;
-        d.condition = report.condition;
-        d.manipulability = report.manipulability;
-        d.damping = report.damping;
+        let solve = SolveInput {
+            inv_weights: &self.inv_w,
+            unity,
+            ..template
+        };
+        let mut report = self.solver.solve(&solve, &mut out.qd);
+        let solver = &mut self.solver;
+        let lock = self.params.lock_at_stop.then_some(&mut self.inv_w[..]);
+        self.frame.stops(&state.q, lock, out, |inv_w, qd| {
+            let locked = SolveInput {
+                inv_weights: inv_w,
+                ..template
+            };
+            report = solver.solve(&locked, qd);
+        });
+        self.frame.finish(
+            &input.kinematics.jac_por_in_base,
+            input.command,
+            &Outcome::from(&report),
+            out,
+        );
         Ok(())
+    }
+
+    fn set_diagnostics(&mut self, diagnostics: Diagnostics) {
+        self.diagnostics = diagnostics;
     }
 }

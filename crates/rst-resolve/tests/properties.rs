@@ -6,9 +6,11 @@
 use approx::assert_relative_eq;
 use nalgebra::{DMatrix, DVector, Matrix6xX, Vector6};
 use proptest::prelude::*;
-use rst_core::{JointCommand, JointState, Resolver, TaskCommand, TaskMask, Tick};
+use rst_core::{JointCommand, JointState, TaskCommand, TaskMask, Tick};
 use rst_kinematics::{jacobian, ArmModel};
-use rst_resolve::{Params, Weighting, Whitney};
+use rst_core::Diagnostics;
+use rst_resolve::solver::SolveInput;
+use rst_resolve::{Damping, Params, WeightedSolver, Weighting, Whitney};
 use rst_testkit::{arb_q, k1607};
 
 /// The exact law: no damping, no rate limits (the properties are of Eq. 8 itself).
@@ -37,7 +39,9 @@ fn resolve(
         ..TaskCommand::default()
     };
     let mut out = JointCommand::zeros(arm.dof());
-    r.step(&Tick::new(0, 0.08), &cmd, &state, &mut out).unwrap();
+    rst_testkit::ResolverDriver::new(&arm)
+        .step(&mut r, &Tick::new(0, 0.08), &cmd, &state, &mut out)
+        .unwrap();
     out
 }
 
@@ -118,22 +122,34 @@ proptest! {
         prop_assert!(rel <= 1e-9, "relative difference to J^+ x_dot {rel:e}");
     }
 
-    /// Only ratios matter: `c A` for any `c` in [1e-3, 1e4] changes `qd` by at most 1e-12
-    /// (relative).
+    /// Only ratios matter (Eq. 8 is invariant under `A -> c A`): the solver itself, given
+    /// unnormalised inverse weights `A^-1` and `A^-1 / c` for any `c` in [1e-3, 1e4] (no
+    /// resolver in between to normalise them), gives the same `qd` to 1e-12 (relative).
     #[test]
     fn scaling_all_weights_changes_nothing(q in arb_q(&k1607()), t in arb_twist(), w in arb_weights(7), log_c in -3.0..4.0f64) {
         let arm = k1607();
         let jac = jacobian(&arm, &q).unwrap();
         prop_assume!(sigma_min(&jac) > NON_SINGULAR && t.norm() > 1e-3);
         let c = 10f64.powf(log_c);
-        let scaled: Vec<f64> = w.iter().map(|v| v * c).collect();
-        // With the default (damped) parameters too: the damping rule sees normalised weights.
-        for base in [exact(Weighting::Unity), Params::default()] {
-            let a = resolve(&arm, &Params { weights: Weighting::Constant(w.clone()), ..base.clone() }, &q, t, TaskMask::FULL);
-            let b = resolve(&arm, &Params { weights: Weighting::Constant(scaled.clone()), ..base }, &q, t, TaskMask::FULL);
-            let rel = (&a.qd - &b.qd).norm() / a.qd.norm();
-            prop_assert!(rel <= 1e-12, "c = {c}: relative change {rel:e}");
-        }
+        let inv_w: Vec<f64> = w.iter().map(|v| 1.0 / v).collect();
+        let inv_scaled: Vec<f64> = w.iter().map(|v| 1.0 / (v * c)).collect();
+        let mut solver = WeightedSolver::new(7);
+        let base = SolveInput {
+            jac: &jac,
+            inv_weights: &inv_w,
+            unity: false,
+            xdot: &t,
+            mask: TaskMask::FULL,
+            damping: Damping::NONE,
+            condition_warning: 100.0,
+            diagnostics: Diagnostics::Exact,
+        };
+        let (mut a, mut b) = (DVector::zeros(7), DVector::zeros(7));
+        let ra = solver.solve(&base, &mut a);
+        let rb = solver.solve(&SolveInput { inv_weights: &inv_scaled, ..base }, &mut b);
+        prop_assert!(!ra.regularised && !rb.regularised);
+        let rel = (&a - &b).norm() / a.norm();
+        prop_assert!(rel <= 1e-12, "c = {c}: relative change {rel:e}");
     }
 
     /// A masked task (position only) is met on its rows with the minimum weighted norm, and the

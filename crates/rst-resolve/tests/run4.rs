@@ -7,7 +7,7 @@
 #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
 
 use nalgebra::DVector;
-use rst_core::{JointCommand, JointState, Resolver, TaskCommand, Tick};
+use rst_core::{JointCommand, JointState, TaskCommand, Tick};
 use rst_resolve::weighting::{percent_deviation, run4_weights};
 use rst_resolve::{Params, Weighting, Whitney};
 use rst_testkit::k1607;
@@ -114,13 +114,15 @@ fn whitney_dynamic_reports_the_run4_weights() {
         let mut r = Whitney::new(&arm, &p).unwrap();
         let mut out = JointCommand::zeros(7);
         let state = JointState::at_rest(DVector::from_vec(rad(deg)));
-        r.step(
-            &Tick::new(0, 0.08),
-            &TaskCommand::default(),
-            &state,
-            &mut out,
-        )
-        .unwrap();
+        rst_testkit::ResolverDriver::new(&arm)
+            .step(
+                &mut r,
+                &Tick::new(0, 0.08),
+                &TaskCommand::default(),
+                &state,
+                &mut out,
+            )
+            .unwrap();
         let top = expected.iter().copied().fold(0.0, f64::max);
         for i in 0..7 {
             approx::assert_relative_eq!(

@@ -45,7 +45,9 @@ fn all_zero_pose_is_damped_and_flagged() {
             twist_por_in_base: t,
             ..TaskCommand::default()
         };
-        r.step(&Tick::new(0, 0.08), &cmd, &state, &mut out).unwrap();
+        rst_testkit::ResolverDriver::new(&arm)
+            .step(&mut r, &Tick::new(0, 0.08), &cmd, &state, &mut out)
+            .unwrap();
         let d = &out.diagnostics;
         assert!(out.qd.iter().all(|v| v.is_finite()));
         assert!(d.reasons.contains(Reasons::DAMPED) && d.reasons.contains(Reasons::NEAR_SINGULAR));
@@ -99,13 +101,15 @@ fn damping_grows_continuously_toward_a_singularity() {
             .iter()
             .map(|d: &f64| d.to_radians())
             .collect();
-        r.step(
-            &Tick::new(0, 0.08),
-            &cmd,
-            &JointState::at_rest(DVector::from_vec(q)),
-            &mut out,
-        )
-        .unwrap();
+        rst_testkit::ResolverDriver::new(&arm)
+            .step(
+                &mut r,
+                &Tick::new(0, 0.08),
+                &cmd,
+                &JointState::at_rest(DVector::from_vec(q)),
+                &mut out,
+            )
+            .unwrap();
         let d = &out.diagnostics;
         if let Some((lam, sig, qd)) = &prev {
             // lambda = max sqrt(1 - r^2) with r = min(sigma_min / threshold, 1) is continuous:

@@ -75,6 +75,13 @@ fn suite_non_finite_dof_and_determinism() {
     suite::deterministic(&unity, &o);
 }
 
+/// Cheap and exact diagnostics give the same command bit for bit (the weighting schemes and
+/// the locking at stops run the same check within `run_all` below).
+#[test]
+fn suite_cheap_matches_exact() {
+    suite::cheap_matches_exact(&unity, &SuiteOptions::exact());
+}
+
 /// Every weighting scheme passes the whole suite. Weighted schemes are not "exact when
 /// regular" in the unweighted sense (heavy weights can make `J A^-1/2` ill-conditioned and
 /// damped), so they are held to the generic promises.

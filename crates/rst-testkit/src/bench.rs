@@ -1,8 +1,10 @@
-//! The shared criterion harness of the resolver benches: one control cycle (the resolver's
-//! `step`: FK, Jacobian, weights, solve, diagnostics) on the K-1607 and the generated chains,
-//! under the benchmark ids `resolve/<formulation>/<arm>`.
+//! The shared criterion harness of the resolver benches: one control cycle of one arm (the
+//! kinematics stage's FK and Jacobian of the sensed state, then the resolver's `step`: weights,
+//! solve, diagnostics in the default [`rst_core::Diagnostics::Cheap`] mode) on the K-1607 and
+//! the generated chains, under the benchmark ids `resolve/<formulation>/<arm>`.
 
 use crate::resolver_suite::sample_poses;
+use crate::ResolverDriver;
 use criterion::Criterion;
 use nalgebra::Vector6;
 use rst_core::{JointCommand, JointState, Resolver, TaskCommand, Tick};
@@ -19,7 +21,7 @@ pub fn bench_arms() -> Vec<(String, ArmModel)> {
     v
 }
 
-/// Bench one resolver step per arm of [`bench_arms`] as `resolve/<name>/<arm>`, cycling over
+/// Bench one arm's cycle (kinematics stage + resolver step) per arm of [`bench_arms`] as `resolve/<name>/<arm>`, cycling over
 /// 64 sampled poses with a fixed twist; `make` builds the resolver for an arm.
 pub fn bench_resolver_cycle(
     c: &mut Criterion,
@@ -36,13 +38,20 @@ pub fn bench_resolver_cycle(
             ..TaskCommand::default()
         };
         let mut out = JointCommand::zeros(arm.dof());
+        let mut driver = ResolverDriver::new(&arm);
         let tick = Tick::new(0, 0.08);
         let mut k = 0;
         group.bench_function(format!("{name}/{arm_name}"), |b| {
             b.iter(|| {
                 k = (k + 1) % states.len();
-                resolver
-                    .step(&tick, black_box(&cmd), black_box(&states[k]), &mut out)
+                driver
+                    .step(
+                        resolver.as_mut(),
+                        &tick,
+                        black_box(&cmd),
+                        black_box(&states[k]),
+                        &mut out,
+                    )
                     .expect("bench step");
                 black_box(out.qd[0])
             })

@@ -3,7 +3,10 @@
 
 pub mod alloc;
 pub mod bench;
+mod drive;
 pub mod resolver_suite;
+
+pub use drive::{pose_jacobian, ResolverDriver};
 
 use nalgebra::{Matrix6xX, Vector3};
 use proptest::prelude::*;

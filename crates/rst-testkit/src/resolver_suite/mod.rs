@@ -1,5 +1,8 @@
 //! The test suite every redundancy-resolution formulation runs (issue 3, acceptance 5).
 //!
+//! Each step runs as the executive runs it ([`crate::ResolverDriver`]): the kinematics stage of
+//! the sensed state, then the resolver on its output.
+//!
 //! A formulation crate calls these checks from its own tests with a factory that builds its
 //! resolver for an arm, for example
 //!
@@ -27,15 +30,22 @@
 //! - [`stops_reported`]: a joint at a hardstop and commanded into it is reported;
 //! - [`mask_respected`]: a position-only task meets its rows and is flagged `masked`;
 //! - [`non_finite_input`], [`dof_mismatch_is_an_error`], [`deterministic`];
+//! - [`cheap_matches_exact`]: [`Diagnostics::Cheap`] and [`Diagnostics::Exact`] give the same
+//!   command bit for bit, and the cheap estimates keep their documented bounds;
 //! - [`allocation_free`]: no allocation in a step (the caller's test binary must install
 //!   [`crate::alloc::CountingAllocator`] as its global allocator).
 
-use crate::{arb_q, chain, k1607};
+mod poses;
+mod stress;
+
+pub use poses::{sample_interior_poses, sample_poses, sample_twists, singular_poses};
+pub use stress::{allocation_free, stress_k1607};
+
+use crate::{chain, k1607, ResolverDriver};
 use nalgebra::{DVector, Matrix6xX, Vector6};
-use proptest::strategy::{Strategy, ValueTree};
-use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
 use rst_core::{
-    JointCommand, JointState, ModuleError, Reasons, Resolver, TaskCommand, TaskMask, Tick,
+    Diagnostics, JointCommand, JointState, ModuleError, Reasons, Resolver, TaskCommand, TaskMask,
+    Tick,
 };
 use rst_kinematics::{jacobian, ArmModel};
 
@@ -74,67 +84,6 @@ impl SuiteOptions {
 /// The arms every check runs on.
 pub fn suite_arms() -> Vec<ArmModel> {
     vec![k1607(), chain(7), chain(14)]
-}
-
-/// `count` joint vectors within the hardstops of `arm` (ranges clipped to +/- 2 pi), drawn
-/// deterministically from `seed`.
-pub fn sample_poses(arm: &ArmModel, count: usize, seed: u64) -> Vec<DVector<f64>> {
-    let mut runner = runner(seed);
-    let strategy = arb_q(arm);
-    (0..count)
-        .map(|_| {
-            DVector::from_vec(
-                strategy
-                    .new_tree(&mut runner)
-                    .expect("uniform ranges always sample")
-                    .current(),
-            )
-        })
-        .collect()
-}
-
-/// `count` joint vectors at least `margin` (a fraction of each range) away from every stop.
-pub fn sample_interior_poses(
-    arm: &ArmModel,
-    count: usize,
-    seed: u64,
-    margin: f64,
-) -> Vec<DVector<f64>> {
-    let mut out = sample_poses(arm, count, seed);
-    for q in &mut out {
-        for (i, j) in arm.joints().iter().enumerate() {
-            let lo = j.low_rad.max(-std::f64::consts::TAU);
-            let hi = j.high_rad.min(std::f64::consts::TAU);
-            let m = margin * (hi - lo);
-            // map [lo, hi] affinely onto [lo + m, hi - m]
-            q[i] = lo + m + (q[i] - lo) * (hi - lo - 2.0 * m) / (hi - lo);
-        }
-    }
-    out
-}
-
-/// Random twists with components uniform in `[-scale, scale]` (m/s, rad/s).
-pub fn sample_twists(count: usize, seed: u64, scale: f64) -> Vec<Vector6<f64>> {
-    let mut runner = runner(seed);
-    let s = proptest::array::uniform6(-scale..=scale);
-    (0..count)
-        .map(|_| {
-            Vector6::from(
-                s.new_tree(&mut runner)
-                    .expect("uniform ranges always sample")
-                    .current(),
-            )
-        })
-        .collect()
-}
-
-fn runner(seed: u64) -> TestRunner {
-    let mut bytes = [0u8; 32];
-    bytes[..8].copy_from_slice(&seed.to_le_bytes());
-    TestRunner::new_with_rng(
-        Config::default(),
-        TestRng::from_seed(RngAlgorithm::ChaCha, &bytes),
-    )
 }
 
 /// Smallest and largest singular values of `jac` over the rows of `mask`, with the columns
@@ -181,12 +130,13 @@ fn step(
         ..TaskCommand::default()
     };
     let mut out = JointCommand::zeros(arm.dof());
-    r.step(&Tick::new(0, 0.08), &cmd, &state, &mut out)
+    ResolverDriver::new(arm)
+        .step(r, &Tick::new(0, 0.08), &cmd, &state, &mut out)
         .unwrap_or_else(|e| panic!("{}: step failed at q = {q:?}: {e}", arm.name()));
     out
 }
 
-fn sigma_min(jac: &Matrix6xX<f64>) -> f64 {
+pub(crate) fn sigma_min(jac: &Matrix6xX<f64>) -> f64 {
     jac.clone().svd(false, false).singular_values.min()
 }
 
@@ -261,41 +211,7 @@ pub fn constraint_met(make: Factory, opts: &SuiteOptions) {
     }
 }
 
-/// Poses where the arm is singular or nearly so: the all-zero pose, and for the K-1607 the
-/// family `q4 = q6 = 0` (roll axes 3, 5 and 7 collinear, rank 5) at random other joints, each
-/// also perturbed by 1e-9 to 1e-3 rad.
-pub fn singular_poses(arm: &ArmModel, count: usize, seed: u64) -> Vec<DVector<f64>> {
-    let n = arm.dof();
-    let mut out = vec![DVector::zeros(n)];
-    let random = sample_poses(arm, count, seed);
-    let perturb = sample_poses(arm, count, seed + 1);
-    for (k, q) in random.into_iter().enumerate() {
-        let mut s = q.clone();
-        if arm.name().starts_with("rrc_k1607") {
-            s[3] = 0.0;
-            s[5] = 0.0;
-        } else {
-            s.fill(0.0);
-            s[0] = q[0];
-        }
-        let eps = 10f64.powi(-3 - (k % 7) as i32);
-        let mut near = s.clone();
-        for i in 0..n {
-            let j = &arm.joints()[i];
-            let dir = if perturb[k][i] > 0.5 * (j.low_rad + j.high_rad) {
-                1.0
-            } else {
-                -1.0
-            };
-            near[i] = (s[i] + dir * eps).clamp(j.low_rad, j.high_rad);
-        }
-        out.push(s);
-        out.push(near);
-    }
-    out
-}
-
-fn assert_finite_command(arm: &ArmModel, q: &DVector<f64>, out: &JointCommand) {
+pub(crate) fn assert_finite_command(arm: &ArmModel, q: &DVector<f64>, out: &JointCommand) {
     let d = &out.diagnostics;
     let ok = out.qd.iter().all(|v| v.is_finite())
         && d.sigma_min.is_finite()
@@ -424,6 +340,8 @@ pub fn diagnostics_filled(make: Factory, opts: &SuiteOptions) {
     for arm in suite_arms() {
         let n = arm.dof();
         let mut r = make(&arm);
+        r.set_diagnostics(Diagnostics::Exact);
+        let mut driver = ResolverDriver::new(&arm);
         let poses = sample_interior_poses(&arm, opts.cases.min(100), 41, 0.05);
         let twists = sample_twists(poses.len(), 42, 0.02);
         for (q, t) in poses.iter().zip(&twists) {
@@ -449,7 +367,8 @@ pub fn diagnostics_filled(make: Factory, opts: &SuiteOptions) {
             d.at_stop.fill(true);
             d.reasons = Reasons(u32::MAX);
             out.qd.fill(f64::NAN);
-            r.step(&Tick::new(0, 0.08), &cmd, &state, &mut out)
+            driver
+                .step(r.as_mut(), &Tick::new(0, 0.08), &cmd, &state, &mut out)
                 .expect("step");
             let d = &out.diagnostics;
             assert_finite_command(&arm, q, &out);
@@ -630,7 +549,14 @@ pub fn dof_mismatch_is_an_error(make: Factory, _opts: &SuiteOptions) {
     let cmd = TaskCommand::default();
     let mut out = JointCommand::zeros(7);
     let wrong = JointState::zeros(6);
-    match r.step(&Tick::new(0, 0.08), &cmd, &wrong, &mut out) {
+    let kin7 = rst_core::PoseJacobian::zeros(7);
+    let tick = Tick::new(0, 0.08);
+    let input = |sensed, kinematics| rst_core::ResolverInput {
+        command: &cmd,
+        sensed,
+        kinematics,
+    };
+    match r.step(&tick, &input(&wrong, &kin7), &mut out) {
         Err(ModuleError::DofMismatch {
             expected: 7,
             got: 6,
@@ -638,12 +564,21 @@ pub fn dof_mismatch_is_an_error(make: Factory, _opts: &SuiteOptions) {
         other => panic!("expected a dof mismatch for a 6-joint state, got {other:?}"),
     }
     let mut short = JointCommand::zeros(8);
-    match r.step(&Tick::new(0, 0.08), &cmd, &JointState::zeros(7), &mut short) {
+    let seven = JointState::zeros(7);
+    match r.step(&tick, &input(&seven, &kin7), &mut short) {
         Err(ModuleError::DofMismatch {
             expected: 7,
             got: 8,
         }) => {}
         other => panic!("expected a dof mismatch for an 8-joint output, got {other:?}"),
+    }
+    let kin6 = rst_core::PoseJacobian::zeros(6);
+    match r.step(&tick, &input(&seven, &kin6), &mut out) {
+        Err(ModuleError::DofMismatch {
+            expected: 7,
+            got: 6,
+        }) => {}
+        other => panic!("expected a dof mismatch for a 6-joint Jacobian, got {other:?}"),
     }
 }
 
@@ -663,158 +598,61 @@ pub fn deterministic(make: Factory, opts: &SuiteOptions) {
     }
 }
 
-/// After construction, a step allocates nothing: regular, singular, masked, rate-limited, at a
-/// stop and non-finite inputs. The test binary must install
-/// [`crate::alloc::CountingAllocator`] as its `#[global_allocator]` (checked).
-pub fn allocation_free(make: Factory, _opts: &SuiteOptions) {
-    let ((), probe) = crate::alloc::count_allocations(|| drop(std::hint::black_box(Box::new(1u8))));
-    assert_eq!(
-        probe, 1,
-        "install rst_testkit::alloc::CountingAllocator as the global allocator of this test binary"
-    );
+/// With [`Diagnostics::Cheap`] (the default) a resolver gives the same command as with
+/// [`Diagnostics::Exact`], bit for bit: joint rates, damping, rate scale, residual, weights,
+/// joints at a stop and reasons, at random, singular and near-singular poses, for every task
+/// mask class. The cheap `sigma_min` is at least the exact one and the cheap `condition` at
+/// most the exact one (to rounding); the cheap manipulability equals the exact one to 1e-9.
+pub fn cheap_matches_exact(make: Factory, opts: &SuiteOptions) {
     for arm in suite_arms() {
-        let n = arm.dof();
-        let mut r = make(&arm);
-        let mut states: Vec<JointState> = sample_poses(&arm, 20, 81)
-            .into_iter()
-            .map(JointState::at_rest)
-            .collect();
-        states.extend(
-            singular_poses(&arm, 5, 82)
-                .into_iter()
-                .map(JointState::at_rest),
-        );
-        let mut at_stop = JointState::at_rest(arm.centers());
-        at_stop.q[1] = arm.joints()[1].high_rad;
-        states.push(at_stop);
-        let mut nan = JointState::at_rest(arm.centers());
-        nan.q[0] = f64::NAN;
-        states.push(nan);
-        let twists = sample_twists(4, 83, 1.0);
-        let mut cmds: Vec<TaskCommand> = Vec::new();
-        for (k, t) in twists.iter().enumerate() {
+        let mut cheap = make(&arm);
+        cheap.set_diagnostics(Diagnostics::Cheap);
+        let mut exact = make(&arm);
+        exact.set_diagnostics(Diagnostics::Exact);
+        let mut poses = sample_poses(&arm, opts.cases, 91);
+        poses.extend(singular_poses(&arm, opts.cases / 4 + 1, 92));
+        let twists = sample_twists(poses.len(), 93, 0.5);
+        let bits = |v: &DVector<f64>| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        for (k, (q, t)) in poses.iter().zip(&twists).enumerate() {
+            let t = if k % 5 == 0 { t * 100.0 } else { *t };
             for mask in [TaskMask::FULL, TaskMask::POSITION, TaskMask::ORIENTATION] {
-                cmds.push(TaskCommand {
-                    twist_por_in_base: if k == 0 { t * 100.0 } else { *t },
-                    mask,
-                    ..TaskCommand::default()
-                });
-            }
-        }
-        let mut out = JointCommand::zeros(n);
-        let tick = Tick::new(0, 0.08);
-        r.start(&tick).expect("start");
-        let (result, count) = crate::alloc::count_allocations(|| {
-            for s in &states {
-                for c in &cmds {
-                    r.step(&tick, c, s, &mut out)?;
-                }
-            }
-            Ok::<(), ModuleError>(())
-        });
-        result.expect("steps succeed");
-        assert_eq!(
-            count,
-            0,
-            "{}: {count} allocations in {} steps",
-            arm.name(),
-            states.len() * cmds.len()
-        );
-    }
-}
-
-/// Stress: `count` K-1607 poses, a quarter random, a quarter on the singular family
-/// `q4 = q6 = 0`, a quarter within 1e-12 to 1e-3 rad of it, and a quarter near the all-zero pose
-/// or the `|q3| = 90 deg` family, with twists up to 10 m/s and every task mask class. No panic,
-/// no error, no NaN or infinite rate or diagnostic, rates within limits; poses whose Jacobian
-/// is singular (`sigma_min < 1e-9`, every 100th pose checked by an independent SVD) are
-/// flagged `near_singular` with a reported condition number above 1e6. Returns the number of poses flagged `near_singular`.
-pub fn stress_k1607(make: Factory, count: usize) -> usize {
-    let arm = k1607();
-    let mut r = make(&arm);
-    let limits: Vec<f64> = arm.joints().iter().map(|j| j.rate_limit_rad_s).collect();
-    let chunk = 1000.min(count.max(1));
-    let mut flagged = 0;
-    let mut state = JointState::zeros(7);
-    let mut out = JointCommand::zeros(7);
-    let tick = Tick::new(0, 0.08);
-    let mut done = 0;
-    let mut seed = 1000;
-    while done < count {
-        let base = sample_poses(&arm, chunk, seed);
-        let other = sample_poses(&arm, chunk, seed + 1);
-        let twists = sample_twists(chunk, seed + 2, 1.0);
-        seed += 3;
-        for k in 0..chunk.min(count - done) {
-            let mut q = base[k].clone();
-            let eps = 10f64.powi(-3 - (k % 10) as i32);
-            match done % 4 {
-                0 => {}
-                1 => {
-                    q[3] = 0.0;
-                    q[5] = 0.0;
-                }
-                2 => {
-                    q[3] = -eps * (0.5 + 0.5 * (other[k][0].sin()).abs());
-                    q[5] = -eps * (0.5 + 0.5 * (other[k][2].cos()).abs());
-                }
-                _ => {
-                    if k % 2 == 0 {
-                        for (i, qi) in q.iter_mut().enumerate() {
-                            *qi = eps * other[k][i].sin();
-                        }
-                    } else {
-                        q[2] = std::f64::consts::FRAC_PI_2
-                            * if other[k][0] > 0.0 { 1.0 } else { -1.0 };
-                        q[1] = std::f64::consts::FRAC_PI_2 + eps * other[k][1].sin();
-                        q[3] = -std::f64::consts::FRAC_PI_2 + eps * other[k][3].sin();
-                        q[5] = -std::f64::consts::FRAC_PI_2 + eps * other[k][5].sin();
-                    }
-                }
-            }
-            for (i, j) in arm.joints().iter().enumerate() {
-                q[i] = q[i].clamp(j.low_rad, j.high_rad);
-            }
-            let twist = twists[k] * 10f64.powi((k % 3) as i32 - 1);
-            let mask = match k % 5 {
-                3 => TaskMask::POSITION,
-                4 => TaskMask::ORIENTATION,
-                _ => TaskMask::FULL,
-            };
-            state.q.copy_from(&q);
-            let cmd = TaskCommand {
-                twist_por_in_base: twist,
-                mask,
-                ..TaskCommand::default()
-            };
-            r.step(&tick, &cmd, &state, &mut out)
-                .unwrap_or_else(|e| panic!("step failed at q = {q:?}: {e}"));
-            assert_finite_command(&arm, &q, &out);
-            for (v, lim) in out.qd.iter().zip(&limits) {
+                let a = step(cheap.as_mut(), &arm, q, t, mask);
+                let b = step(exact.as_mut(), &arm, q, t, mask);
+                let (da, db) = (&a.diagnostics, &b.diagnostics);
+                let at = || format!("{} at q = {q:?}, mask {mask:?}", arm.name());
+                assert_eq!(bits(&a.qd), bits(&b.qd), "{}: joint rates differ", at());
+                assert_eq!(da.damping.to_bits(), db.damping.to_bits(), "{}", at());
+                assert_eq!(da.rate_scale.to_bits(), db.rate_scale.to_bits(), "{}", at());
+                assert_eq!(da.residual.to_bits(), db.residual.to_bits(), "{}", at());
+                assert_eq!(bits(&da.weights), bits(&db.weights), "{}", at());
+                assert_eq!(da.at_stop, db.at_stop, "{}", at());
+                assert_eq!(da.reasons, db.reasons, "{}: reasons differ", at());
+                let tol = 1e-9;
                 assert!(
-                    v.abs() <= lim * (1.0 + 1e-12),
-                    "rate {v} above {lim} at q = {q:?}"
+                    da.sigma_min >= db.sigma_min * (1.0 - tol),
+                    "{}: cheap sigma_min {} below the exact {}",
+                    at(),
+                    da.sigma_min,
+                    db.sigma_min
+                );
+                assert!(
+                    da.condition <= db.condition * (1.0 + tol),
+                    "{}: cheap condition {} above the exact {}",
+                    at(),
+                    da.condition,
+                    db.condition
+                );
+                assert!(
+                    (da.manipulability - db.manipulability).abs()
+                        <= tol * db.manipulability.max(1e-12),
+                    "{}: manipulability {} vs {}",
+                    at(),
+                    da.manipulability,
+                    db.manipulability
                 );
             }
-            let d = &out.diagnostics;
-            if d.reasons.contains(Reasons::NEAR_SINGULAR) {
-                flagged += 1;
-            }
-            if done % 100 == 1 && mask == TaskMask::FULL {
-                let jac = jacobian(&arm, q.as_slice()).expect("finite");
-                if sigma_min(&jac) < 1e-9 {
-                    assert!(
-                        d.reasons.contains(Reasons::NEAR_SINGULAR) && d.condition > 1e6,
-                        "singular pose {q:?} not flagged: {:?}, condition {}",
-                        d.reasons.names().collect::<Vec<_>>(),
-                        d.condition
-                    );
-                }
-            }
-            done += 1;
         }
     }
-    flagged
 }
 
 /// Every check above, in order.
@@ -828,4 +666,5 @@ pub fn run_all(make: Factory, opts: &SuiteOptions) {
     non_finite_input(make, opts);
     dof_mismatch_is_an_error(make, opts);
     deterministic(make, opts);
+    cheap_matches_exact(make, opts);
 }
