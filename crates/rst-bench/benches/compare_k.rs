@@ -7,9 +7,11 @@
 //! - `compare_k/rst/<arm>`: [`rst_bench::WeightedCycle`] (rst-kinematics + the resolver's
 //!   `Chol6`);
 //! - `compare_k/k/<arm>`: the same with `k` 0.32 (`benches/support/k_side.rs`);
-//! - `compare_k/rst_whitney/<arm>`: the whole `Resolver::step` of rst-resolve's Whitney
-//!   resolver (default parameters: unity weights, exact singular values, damping rule,
-//!   refinement, rate scaling, stop checks, diagnostics), for scale;
+//! - `compare_k/rst_whitney/<arm>`: everything one arm's resolution does per cycle, from joint
+//!   angles to joint rates: the kinematics stage (`rst_kinematics::KinematicsStage`, FK +
+//!   Jacobian of the sensed state), then the whole `Resolver::step` of rst-resolve's Whitney
+//!   resolver (default parameters: unity weights, damping rule, refinement, rate scaling, stop
+//!   checks, diagnostics in the default `Diagnostics::Cheap` mode);
 //!
 //! for `<arm>` in k1607, chain7, chain14, chain30, chain100. At the end the bench prints a table
 //! of the medians of this run (read back from criterion's `new/estimates.json`), the ratio
@@ -29,9 +31,10 @@ mod k_side;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use k_side::{differences, k_cycle, KArm};
 use rst_bench::WeightedCycle;
-use rst_core::{JointCommand, JointState, Resolver, TaskCommand, Tick};
+use rst_core::{JointCommand, JointState, TaskCommand, Tick};
 use rst_kinematics::{ArmModel, JacobianSvd, Kinematics, RANK_RTOL};
 use rst_resolve::{Params, Whitney};
+use rst_testkit::ResolverDriver;
 use std::hint::black_box;
 use std::path::PathBuf;
 use std::time::SystemTime;
@@ -141,11 +144,19 @@ fn compare(c: &mut Criterion) {
         };
         let mut out = JointCommand::zeros(arm.dof());
         let tick = Tick::new(0, 1e-3);
+        // The kinematics stage (FK + Jacobian of the sensed state), then the resolver's step.
+        let mut driver = ResolverDriver::new(&arm);
         group.bench_function(BenchmarkId::new("rst_whitney", name), |b| {
             b.iter(|| {
                 k = (k + 1) % states.len();
-                whitney
-                    .step(&tick, black_box(&cmd), black_box(&states[k]), &mut out)
+                driver
+                    .step(
+                        &mut whitney,
+                        &tick,
+                        black_box(&cmd),
+                        black_box(&states[k]),
+                        &mut out,
+                    )
                     .expect("bench step");
                 black_box(out.qd[0])
             })

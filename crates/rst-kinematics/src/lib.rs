@@ -11,6 +11,6 @@ mod stage;
 pub use analysis::{JacobianSvd, RANK_RTOL};
 pub use error::KinematicsError;
 pub use fk::{fk_calls_on_this_thread, forward_kinematics, jacobian, Kinematics};
-pub use stage::KinematicsStage;
 pub use model::{ArmModel, ArmSpec, Geometry, Joint, PlantDefaults};
 pub use pose::{from_rpy, pose_error, rotation_vector, rpy};
+pub use stage::KinematicsStage;

@@ -1,6 +1,6 @@
 //! Pose error, rotation vectors and roll-pitch-yaw: the one place later crates take them from.
 
-use nalgebra::{Isometry3, Rotation3, UnitQuaternion, Vector3, Vector6};
+use nalgebra::{Isometry3, UnitQuaternion, Vector3, Vector6};
 
 /// Rotation vector (axis times angle, angle in [0, pi]) of a rotation \[rad\].
 /// Robust at 0 and at pi (computed through the unit quaternion with `w >= 0`).
@@ -18,11 +18,6 @@ pub fn rotation_vector(r: &UnitQuaternion<f64>) -> Vector3<f64> {
     // angle = 2 atan2(|v|, w), exact for all angles
     let angle = 2.0 * s.atan2(q.w);
     v * (angle / s)
-}
-
-/// Rotation vector of a rotation matrix \[rad\] (see [`rotation_vector`]).
-pub fn rotation_vector_of_matrix(r: &Rotation3<f64>) -> Vector3<f64> {
-    rotation_vector(&UnitQuaternion::from_rotation_matrix(r))
 }
 
 /// Pose error, desired minus actual, linear first, in the frame both poses are given in

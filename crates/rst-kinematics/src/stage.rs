@@ -80,7 +80,11 @@ mod tests {
         let mut stage = KinematicsStage::new(&model);
         let mut out = PoseJacobian::zeros(model.dof());
         stage
-            .step(&Tick::new(0, 0.08), &JointState::at_rest(q.clone()), &mut out)
+            .step(
+                &Tick::new(0, 0.08),
+                &JointState::at_rest(q.clone()),
+                &mut out,
+            )
             .expect("a finite state of the right size");
         let mut kin = Kinematics::new(&model);
         kin.update(&model, q.as_slice()).expect("finite q");

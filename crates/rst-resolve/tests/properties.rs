@@ -236,3 +236,62 @@ fn a_heavy_joint_stops_like_one_over_its_weight() {
         );
     }
 }
+
+/// The cheap path is taken where it should be: at regular K-1607 poses (weighted
+/// `sigma_min` well above the damping threshold, condition well below the warning) the solver
+/// in `Diagnostics::Cheap` skips the exact eigenvalues (`exact == false`), and at a singular
+/// pose it does not.
+#[test]
+fn cheap_diagnostics_skip_the_eigenvalues_at_regular_poses_only() {
+    let arm = k1607();
+    let params = Params::default();
+    let poses = rst_testkit::resolver_suite::sample_interior_poses(&arm, 200, 5, 0.05);
+    let xdot = Vector6::new(0.02, -0.01, 0.015, 0.02, 0.01, -0.02);
+    let inv_w = vec![1.0; 7];
+    let mut solver = WeightedSolver::new(7);
+    let mut qd = DVector::zeros(7);
+    let (mut regular, mut cheap) = (0, 0);
+    for q in &poses {
+        let jac = jacobian(&arm, q.as_slice()).unwrap();
+        let input = SolveInput {
+            jac: &jac,
+            inv_weights: &inv_w,
+            unity: true,
+            xdot: &xdot,
+            mask: TaskMask::FULL,
+            damping: params.damping(),
+            condition_warning: params.condition_warning,
+            diagnostics: Diagnostics::Exact,
+        };
+        let exact = solver.solve(&input, &mut qd);
+        if exact.sigma_min > 2.0 * params.damping_threshold
+            && exact.condition < params.condition_warning / 6.0
+        {
+            regular += 1;
+            let r = solver.solve(
+                &SolveInput {
+                    diagnostics: Diagnostics::Cheap,
+                    ..input
+                },
+                &mut qd,
+            );
+            if !r.exact {
+                cheap += 1;
+            }
+        }
+    }
+    assert!(regular >= 50, "only {regular} regular poses");
+    assert_eq!(cheap, regular, "cheap path taken at {cheap} of {regular} regular poses");
+    let jac = jacobian(&arm, &[0.0; 7]).unwrap();
+    let input = SolveInput {
+        jac: &jac,
+        inv_weights: &inv_w,
+        unity: true,
+        xdot: &xdot,
+        mask: TaskMask::FULL,
+        damping: params.damping(),
+        condition_warning: params.condition_warning,
+        diagnostics: Diagnostics::Cheap,
+    };
+    assert!(solver.solve(&input, &mut qd).exact, "singular pose took the cheap path");
+}
