@@ -479,7 +479,7 @@ mod tests {
         assert_eq!(keys(&ser(&SensorSpec::default())), SENSOR_FIELDS);
     }
 
-    fn ser<T: Serialize>(value: &T) -> String {
+    fn ser<T: serde::Serialize>(value: &T) -> String {
         ron::to_string(value).expect("serialisable")
     }
 }
