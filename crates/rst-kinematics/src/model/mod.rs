@@ -1,141 +1,15 @@
 //! The arm model: a RON file (degrees, milliseconds) parsed into an immutable [`ArmModel`] (SI).
 
+mod ron_path;
+mod spec;
+
+pub use spec::{ArmSpec, AxisRow, DhRow, Geometry, JointSpec, MotorSpec, SensorSpec};
+
 use crate::KinematicsError;
 use nalgebra::{Isometry3, Translation3, Unit, UnitQuaternion, Vector3};
-use rst_core::source::{self, Position, SourceError};
-use serde::{Deserialize, Serialize};
+use ron_path::ron_error_with_path;
+use rst_core::source::{self, SourceError};
 use std::path::Path;
-
-/// One row of Craig's modified Denavit-Hartenberg table:
-/// `T(i-1 -> i) = RotX(alpha_{i-1}) * TransX(a_{i-1}) * RotZ(theta_i) * TransZ(d_i)`,
-/// `theta_i = theta_offset + sign * q_i`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct DhRow {
-    /// `a_{i-1}`: distance along `x_{i-1}` \[m\].
-    pub a_m: f64,
-    /// `alpha_{i-1}`: twist about `x_{i-1}` \[deg\].
-    pub alpha_deg: f64,
-    /// `d_i`: distance along `z_i` \[m\].
-    pub d_m: f64,
-    /// Constant added to the joint angle \[deg\], default 0.
-    #[serde(default)]
-    pub theta_offset_deg: f64,
-}
-
-/// One joint of the paper's Figure 1 form: the joint's unit axis and a point on it, both in the
-/// base frame at q = 0. Every joint frame is parallel to `base` at q = 0.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct AxisRow {
-    /// Unit axis in `base` at q = 0 (normalised within 1e-6 is accepted; stored normalised).
-    #[serde(deserialize_with = "triple")]
-    pub axis: (f64, f64, f64),
-    /// A point on the axis in `base` at q = 0 \[m\]: the joint frame's origin.
-    #[serde(deserialize_with = "triple")]
-    pub point_m: (f64, f64, f64),
-}
-
-/// The geometry of the chain, in either of the two first-class forms.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub enum Geometry {
-    /// Craig's modified DH rows, one per joint.
-    ModifiedDh(Vec<DhRow>),
-    /// Joint axes and points at q = 0 in `base` (the paper's Figure 1), one per joint.
-    JointAxes(Vec<AxisRow>),
-}
-
-impl Geometry {
-    fn len(&self) -> usize {
-        match self {
-            Geometry::ModifiedDh(r) => r.len(),
-            Geometry::JointAxes(r) => r.len(),
-        }
-    }
-}
-
-/// A joint as written in the model file (degrees).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct JointSpec {
-    /// Joint name, unique in the arm.
-    pub name: String,
-    /// +1 or -1: maps the file's joint convention to the geometry's (`theta = sign * q`).
-    #[serde(default = "one")]
-    pub sign: f64,
-    /// Center (median) angle \[deg\]; default: the midpoint of the hardstops.
-    #[serde(default)]
-    pub center_deg: Option<f64>,
-    /// Low hardstop \[deg\].
-    pub low_deg: f64,
-    /// High hardstop \[deg\].
-    pub high_deg: f64,
-    /// Rate limit [deg/s], > 0.
-    pub rate_limit_deg_s: f64,
-    /// Acceleration limit [deg/s^2], > 0; default: no limit.
-    #[serde(default)]
-    pub accel_limit_deg_s2: Option<f64>,
-    /// Moment of inertia of the segment about the joint axis [kg m^2], for inertia weighting.
-    #[serde(default)]
-    pub inertia_kg_m2: Option<f64>,
-}
-
-fn one() -> f64 {
-    1.0
-}
-
-/// Motor defaults of the arm, for the simulated plant (file units).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct MotorSpec {
-    /// First-order lag time constant \[ms\], >= 0 (0 = no lag).
-    #[serde(default)]
-    pub time_constant_ms: f64,
-}
-
-impl Default for MotorSpec {
-    fn default() -> Self {
-        Self {
-            time_constant_ms: 0.0,
-        }
-    }
-}
-
-/// Sensor defaults of the arm, for the simulated plant (file units).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
-#[serde(deny_unknown_fields)]
-pub struct SensorSpec {
-    /// Standard deviation of Gaussian noise on sensed joint angles \[deg\], >= 0.
-    #[serde(default)]
-    pub noise_deg: f64,
-    /// Constant bias on sensed joint angles \[deg\].
-    #[serde(default)]
-    pub bias_deg: f64,
-    /// Encoder quantization step \[deg\], >= 0 (0 = none).
-    #[serde(default)]
-    pub quantization_deg: f64,
-}
-
-/// The model file, as written (degrees). [`ArmModel::from_spec`] checks and converts it.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ArmSpec {
-    /// Model name.
-    pub name: String,
-    /// Chain geometry, one row per joint.
-    pub geometry: Geometry,
-    /// Joints, base to tip, as many as geometry rows.
-    pub joints: Vec<JointSpec>,
-    /// Point of resolution (tool point) in the last joint frame \[m\].
-    #[serde(deserialize_with = "triple")]
-    pub por_offset_m: (f64, f64, f64),
-    /// Motor defaults for a simulated plant.
-    #[serde(default)]
-    pub motor: MotorSpec,
-    /// Sensor defaults for a simulated plant.
-    #[serde(default)]
-    pub sensor: SensorSpec,
-}
 
 /// A joint of an [`ArmModel`], SI units.
 #[derive(Clone, Debug, PartialEq)]
@@ -541,164 +415,9 @@ impl ArmModel {
     }
 }
 
-/// Deserialize `(x, y, z)`, counting every element so that a tuple of two or four numbers is
-/// reported as such ("expected three numbers (x, y, z) but found 2 elements instead").
-fn triple<'de, D: serde::Deserializer<'de>>(d: D) -> Result<(f64, f64, f64), D::Error> {
-    struct Triple;
-    impl<'de> serde::de::Visitor<'de> for Triple {
-        type Value = (f64, f64, f64);
-        fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-            f.write_str("three numbers (x, y, z)")
-        }
-        fn visit_seq<A: serde::de::SeqAccess<'de>>(
-            self,
-            mut seq: A,
-        ) -> Result<Self::Value, A::Error> {
-            let mut v = [0.0; 3];
-            let mut count = 0;
-            while let Some(x) = seq.next_element::<f64>()? {
-                if let Some(slot) = v.get_mut(count) {
-                    *slot = x;
-                }
-                count += 1;
-            }
-            if count != 3 {
-                return Err(serde::de::Error::invalid_length(count, &self));
-            }
-            Ok((v[0], v[1], v[2]))
-        }
-    }
-    d.deserialize_tuple(3, Triple)
-}
-
-/// Field names of the model file, per level. Kept equal to the serde fields by a unit test.
-const TOP_FIELDS: &[&str] = &[
-    "name",
-    "geometry",
-    "joints",
-    "por_offset_m",
-    "motor",
-    "sensor",
-];
-const JOINT_FIELDS: &[&str] = &[
-    "name",
-    "sign",
-    "center_deg",
-    "low_deg",
-    "high_deg",
-    "rate_limit_deg_s",
-    "accel_limit_deg_s2",
-    "inertia_kg_m2",
-];
-const ROW_FIELDS: &[&str] = &[
-    "a_m",
-    "alpha_deg",
-    "d_m",
-    "theta_offset_deg",
-    "axis",
-    "point_m",
-];
-const MOTOR_FIELDS: &[&str] = &["time_constant_ms"];
-const SENSOR_FIELDS: &[&str] = &["noise_deg", "bias_deg", "quantization_deg"];
-
-/// [`source::ron_error`], with the field given as a full path (`joints[1].low_deg`).
-///
-/// RON names an unknown or missing field without saying in which list element it is, and
-/// names no field at all for a wrong type or length (`por_offset_m: (0.0, 0.0)`). The error's
-/// position tells: the path is recovered from the model schema and [`source::locate`].
-fn ron_error_with_path(file: &str, text: &str, e: &ron::error::SpannedError) -> SourceError {
-    use ron::Error as E;
-    let mut err = source::ron_error(file, e);
-    let Some(pos) = err.pos else { return err };
-    let in_struct = |outer: &Option<String>, field: &str| -> Option<String> {
-        let parent = match outer.as_deref()? {
-            "JointSpec" => element_at(text, "joints", pos)?,
-            "DhRow" | "AxisRow" => element_at(text, "geometry", pos)?,
-            "MotorSpec" => "motor".to_string(),
-            "SensorSpec" => "sensor".to_string(),
-            _ => return None,
-        };
-        Some(format!("{parent}.{field}"))
-    };
-    let path = match &e.code {
-        E::NoSuchStructField { found, outer, .. } => in_struct(outer, found),
-        E::MissingStructField { field, outer } | E::DuplicateStructField { field, outer } => {
-            in_struct(outer, field)
-        }
-        E::NoSuchEnumVariant { outer, .. } if outer.as_deref() == Some("Geometry") => {
-            Some("geometry".to_string())
-        }
-        // a value of the wrong type or length: name the field being read
-        E::ExpectedArray
-        | E::ExpectedBoolean
-        | E::ExpectedChar
-        | E::ExpectedFloat
-        | E::FloatUnderscore
-        | E::ExpectedInteger
-        | E::IntegerOutOfBounds
-        | E::InvalidIntegerDigit { .. }
-        | E::ExpectedOption
-        | E::ExpectedMap
-        | E::ExpectedStructLike
-        | E::ExpectedNamedStructLike(_)
-        | E::ExpectedUnit
-        | E::ExpectedString
-        | E::InvalidValueForType { .. }
-        | E::ExpectedDifferentLength { .. }
-        | E::Message(_)
-            if err.field.is_none() =>
-        {
-            path_at(text, pos)
-        }
-        // syntax errors (a missing comma, trailing characters, ...): the position alone
-        _ => None,
-    };
-    if path.is_some() {
-        err.field = path;
-    }
-    err
-}
-
-/// The element `list[i]` of a top-level list field whose start is the last one at or before
-/// `pos`, as a path.
-fn element_at(text: &str, list: &str, pos: Position) -> Option<String> {
-    let last = (0..)
-        .map_while(|i| source::locate(text, &format!("{list}[{i}]")).map(|p| (i, p)))
-        .take_while(|(_, p)| *p <= pos)
-        .last()?;
-    Some(format!("{list}[{}]", last.0))
-}
-
-/// The deepest model-file field whose name starts at or before `pos` and that encloses it.
-fn path_at(text: &str, pos: Position) -> Option<String> {
-    let last_before = |candidates: Vec<String>| {
-        candidates
-            .into_iter()
-            .filter_map(|c| {
-                source::locate(text, &c)
-                    .filter(|p| *p <= pos)
-                    .map(|p| (p, c))
-            })
-            .max_by_key(|(p, _)| *p)
-            .map(|(_, c)| c)
-    };
-    let top = last_before(TOP_FIELDS.iter().map(|f| f.to_string()).collect())?;
-    let (parent, fields) = match top.as_str() {
-        "joints" => (element_at(text, "joints", pos), JOINT_FIELDS),
-        "geometry" => (element_at(text, "geometry", pos), ROW_FIELDS),
-        "motor" => (Some(top.clone()), MOTOR_FIELDS),
-        "sensor" => (Some(top.clone()), SENSOR_FIELDS),
-        _ => return Some(top),
-    };
-    let Some(parent) = parent else {
-        return Some(top);
-    };
-    let field = last_before(fields.iter().map(|f| format!("{parent}.{f}")).collect());
-    Some(field.unwrap_or(parent))
-}
-
 #[cfg(test)]
 mod tests {
+    use super::ron_path::{JOINT_FIELDS, MOTOR_FIELDS, ROW_FIELDS, SENSOR_FIELDS, TOP_FIELDS};
     use super::*;
 
     /// The field lists used to name fields in RON errors are the fields serde knows.
@@ -760,7 +479,7 @@ mod tests {
         assert_eq!(keys(&ser(&SensorSpec::default())), SENSOR_FIELDS);
     }
 
-    fn ser<T: Serialize>(value: &T) -> String {
+    fn ser<T: serde::Serialize>(value: &T) -> String {
         ron::to_string(value).expect("serialisable")
     }
 }
