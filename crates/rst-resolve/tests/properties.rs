@@ -6,9 +6,9 @@
 use approx::assert_relative_eq;
 use nalgebra::{DMatrix, DVector, Matrix6xX, Vector6};
 use proptest::prelude::*;
+use rst_core::Diagnostics;
 use rst_core::{JointCommand, JointState, TaskCommand, TaskMask, Tick};
 use rst_kinematics::{jacobian, ArmModel};
-use rst_core::Diagnostics;
 use rst_resolve::solver::SolveInput;
 use rst_resolve::{Damping, Params, WeightedSolver, Weighting, Whitney};
 use rst_testkit::{arb_q, k1607};
@@ -281,7 +281,10 @@ fn cheap_diagnostics_skip_the_eigenvalues_at_regular_poses_only() {
         }
     }
     assert!(regular >= 50, "only {regular} regular poses");
-    assert_eq!(cheap, regular, "cheap path taken at {cheap} of {regular} regular poses");
+    assert_eq!(
+        cheap, regular,
+        "cheap path taken at {cheap} of {regular} regular poses"
+    );
     let jac = jacobian(&arm, &[0.0; 7]).unwrap();
     let input = SolveInput {
         jac: &jac,
@@ -293,5 +296,8 @@ fn cheap_diagnostics_skip_the_eigenvalues_at_regular_poses_only() {
         condition_warning: params.condition_warning,
         diagnostics: Diagnostics::Cheap,
     };
-    assert!(solver.solve(&input, &mut qd).exact, "singular pose took the cheap path");
+    assert!(
+        solver.solve(&input, &mut qd).exact,
+        "singular pose took the cheap path"
+    );
 }
