@@ -134,8 +134,13 @@ fn default_rate() -> f64 {
 pub struct ArmFile {
     /// Arm id, unique in the scenario; prefixes its MCAP topics and frames.
     pub id: String,
-    /// Model file (RON), relative to the scenario file's folder.
+    /// Arm file, relative to the scenario file's folder: an rst model (RON), a URDF (`.urdf`
+    /// or `.xml`), or a RON file that points at a URDF (`docs/urdf.md`).
     pub model: String,
+    /// URDF import options (`base_link`, `tip_link`, ...; `docs/urdf.md`) when `model` is a
+    /// URDF or points at one; each overrides the option file's value. Not for an rst model.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub urdf: Option<rst_urdf::UrdfOptions>,
     /// Pose of the arm's base in `world`.
     #[serde(default)]
     pub world_from_base: PoseFile,
@@ -255,6 +260,55 @@ fn models_beside(missing: &Path) -> String {
     format!("; models there: {}", names.join(", "))
 }
 
+/// The model of arm `i` (`arm`, as written in the scenario `text` of `file_name`) from its
+/// resolved arm file `model_path`, through [`rst_urdf::load_arm`]: an rst model, a URDF, or a
+/// RON file pointing at a URDF, with the arm's `urdf` options over the file's.
+///
+/// Errors are located: a model file that does not load is [`ScenarioError::Model`] as before;
+/// a URDF error about an option the arm sets points at that option (`arms[0].urdf.tip_link`),
+/// any other URDF error at the arm's `urdf` or `model` field, with the URDF's own file, line
+/// and element in the message.
+fn load_model(
+    file_name: &str,
+    text: &str,
+    i: usize,
+    arm: &ArmFile,
+    model_path: &Path,
+) -> Result<ArmModel, ScenarioError> {
+    let f = |name: &str| format!("arms[{i}].{name}");
+    let options = arm.urdf.clone().unwrap_or_default();
+    let loaded = rst_urdf::load_arm(model_path, &options).map_err(|e| match e {
+        rst_urdf::UrdfError::Model(source) => ScenarioError::Model {
+            scenario: file_name.to_string(),
+            arm: arm.id.clone(),
+            model: model_path.display().to_string(),
+            source: Box::new(source),
+        },
+        e => {
+            let field = e
+                .option()
+                .map(|o| f(&format!("urdf.{o}")))
+                .filter(|p| source::locate(text, p).is_some())
+                .or_else(|| Some(f("urdf")).filter(|p| source::locate(text, p).is_some()))
+                .unwrap_or_else(|| f("model"));
+            SourceError::at_field(file_name, text, &field, e.to_string()).into()
+        }
+    })?;
+    match loaded {
+        rst_urdf::ArmSource::Ron(_) if arm.urdf.is_some() => Err(SourceError::at_field(
+            file_name,
+            text,
+            &f("urdf"),
+            format!(
+                "URDF import options, but model `{}` is an rst model, not a URDF",
+                arm.model
+            ),
+        )
+        .into()),
+        loaded => Ok(loaded.into_model()),
+    }
+}
+
 impl Scenario {
     /// Read, parse and check a scenario file; model files are resolved relative to its folder.
     pub fn load(path: impl AsRef<Path>) -> Result<Self, ScenarioError> {
@@ -346,13 +400,7 @@ impl Scenario {
                     ),
                 ));
             }
-            let mut model =
-                ArmModel::from_ron_file(&model_path).map_err(|source| ScenarioError::Model {
-                    scenario: file_name.clone(),
-                    arm: a.id.clone(),
-                    model: model_path.display().to_string(),
-                    source: Box::new(source),
-                })?;
+            let mut model = load_model(&file_name, text, i, a, &model_path)?;
             if let Some((x, y, z)) = a.por_offset_m {
                 for (k, v) in [x, y, z].iter().enumerate() {
                     if !v.is_finite() {

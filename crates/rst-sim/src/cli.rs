@@ -45,7 +45,8 @@ pub enum Command {
     Recover(RecoverArgs),
 }
 
-/// Where a URDF chain starts and ends (for URDF arm files; ignored for RON models).
+/// How to import a URDF (for URDF arm files and RON files pointing at one, over the file's
+/// options; ignored for RON models and scenarios).
 #[derive(Debug, Args, Clone, Default)]
 pub struct UrdfArgs {
     /// URDF: the chain's base link (default: the URDF's root link).
@@ -54,6 +55,13 @@ pub struct UrdfArgs {
     /// URDF: the chain's tip link (default: the only leaf below the base).
     #[arg(long, value_name = "LINK")]
     pub tip_link: Option<String>,
+    /// URDF: rate limit (deg/s) of joints whose velocity limit is missing, 0 or infinite
+    /// (default: none, such a joint is an error).
+    #[arg(long, value_name = "DEG_S")]
+    pub default_rate_limit_deg_s: Option<f64>,
+    /// URDF: stops of continuous joints, -X..+X deg (default 1080).
+    #[arg(long, value_name = "DEG")]
+    pub continuous_stops_deg: Option<f64>,
 }
 
 impl UrdfArgs {
@@ -62,6 +70,8 @@ impl UrdfArgs {
         rst_urdf::UrdfOptions {
             base_link: self.base_link.clone(),
             tip_link: self.tip_link.clone(),
+            default_rate_limit_deg_s: self.default_rate_limit_deg_s,
+            continuous_stops_deg: self.continuous_stops_deg,
             ..rst_urdf::UrdfOptions::default()
         }
     }
@@ -95,9 +105,13 @@ pub struct RecoverArgs {
 /// Arguments of `rst-sim validate`.
 #[derive(Debug, Args)]
 pub struct ValidateArgs {
-    /// Files to check: arm models (RON with a top-level `geometry` field) and scenarios.
+    /// Files to check: arm models (RON with a top-level `geometry` field), URDF files (`.urdf`,
+    /// `.xml`), RON files pointing at a URDF (a top-level `urdf` field) and scenarios.
     #[arg(required = true, value_name = "FILE")]
     pub files: Vec<PathBuf>,
+    /// URDF input options (for URDF files and RON files pointing at one).
+    #[command(flatten)]
+    pub urdf: UrdfArgs,
 }
 
 /// Arguments of `rst-sim inspect`.

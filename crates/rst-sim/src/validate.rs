@@ -1,7 +1,10 @@
 //! `rst-sim validate FILE...`: check files and report every error of every file.
 //!
-//! A file's kind is decided by its content ([`classify`]): an arm model has a top-level
-//! `geometry` field; anything else is taken for a scenario. Each kind has its own checker.
+//! A file's kind is decided by its name and content ([`classify`]): a `.urdf` or `.xml` file is
+//! a URDF; a RON arm model has a top-level `geometry` field; a RON file with a top-level `urdf`
+//! field points at a URDF; anything else is taken for a scenario. Each kind has its own checker.
+//! URDF files and RON files pointing at one are imported with the command's URDF flags over the
+//! file's options (`docs/urdf.md`).
 //!
 //! Scenario files are checked by `rst-scenario` (parse, convert, load the models, build every
 //! module without running): the first error of a scenario stops its check.
@@ -9,6 +12,7 @@
 use crate::cli::ValidateArgs;
 use anyhow::Context;
 use rst_kinematics::ArmModel;
+use rst_urdf::UrdfOptions;
 use std::io::Write;
 use std::path::Path;
 use std::process::ExitCode;
@@ -18,6 +22,8 @@ use std::process::ExitCode;
 pub enum FileKind {
     /// An arm model (`scenarios/arms/*.ron`): has a top-level `geometry` field.
     Model,
+    /// A RON file that points at a URDF: has a top-level `urdf` field.
+    UrdfModel,
     /// A scenario: everything else.
     Scenario,
 }
@@ -26,16 +32,20 @@ pub enum FileKind {
 pub fn classify(text: &str) -> FileKind {
     if rst_core::source::locate(text, "geometry").is_some() {
         FileKind::Model
+    } else if rst_core::source::locate(text, "urdf").is_some() {
+        FileKind::UrdfModel
     } else {
         FileKind::Scenario
     }
 }
 
-/// Every error of the file `path` with contents `text`, one line each (`file:line:col: ...`);
-/// empty when the file is valid.
-pub fn validate_text(path: &Path, text: &str) -> Vec<String> {
+/// Every error of the RON file `path` with contents `text`, one line each
+/// (`file:line:col: ...`); empty when the file is valid. A RON file pointing at a URDF is
+/// imported with `urdf` over its options.
+pub fn validate_text(path: &Path, text: &str, urdf: &UrdfOptions) -> Vec<String> {
     match classify(text) {
         FileKind::Model => validate_model(path, text),
+        FileKind::UrdfModel => validate_urdf(path, urdf),
         FileKind::Scenario => validate_scenario(path, text),
     }
 }
@@ -57,9 +67,10 @@ pub fn validate_scenario(path: &Path, text: &str) -> Vec<String> {
     }
 }
 
-/// The error of a URDF arm file (the chain from its root link to its only tip), or nothing.
-pub fn validate_urdf(path: &Path) -> Vec<String> {
-    match rst_urdf::load_arm(path, &rst_urdf::UrdfOptions::default()) {
+/// The error of a URDF arm file, or of a RON file pointing at one (the chain from the base link
+/// to the tip link, `options` over the file's), or nothing.
+pub fn validate_urdf(path: &Path, options: &UrdfOptions) -> Vec<String> {
+    match rst_urdf::load_arm(path, options) {
         Ok(_) => Vec::new(),
         Err(e) => vec![e.to_string()],
     }
@@ -72,11 +83,12 @@ pub fn command(
     out: &mut dyn Write,
     err: &mut dyn Write,
 ) -> anyhow::Result<ExitCode> {
+    let urdf = args.urdf.options();
     let mut failed = 0;
     for path in &args.files {
         let errors = match std::fs::read_to_string(path) {
-            Ok(_) if rst_urdf::is_urdf_path(path) => validate_urdf(path),
-            Ok(text) => validate_text(path, &text),
+            Ok(_) if rst_urdf::is_urdf_path(path) => validate_urdf(path, &urdf),
+            Ok(text) => validate_text(path, &text, &urdf),
             Err(e) => vec![format!("{}: cannot read: {e}", path.display())],
         };
         if errors.is_empty() {
@@ -113,6 +125,19 @@ mod tests {
         );
         assert_eq!(
             classify("// geometry: in a comment\n(name: \"s\", arms: [(geometry: 1)])"),
+            FileKind::Scenario
+        );
+    }
+
+    #[test]
+    fn a_top_level_urdf_field_points_at_a_urdf() {
+        assert_eq!(
+            classify("(urdf: \"arm.urdf\", options: (tip_link: \"ee\"))"),
+            FileKind::UrdfModel
+        );
+        // a scenario whose arm imports a URDF is still a scenario
+        assert_eq!(
+            classify("(name: \"s\", arms: [(model: \"a.urdf\", urdf: (tip_link: \"ee\"))])"),
             FileKind::Scenario
         );
     }

@@ -203,3 +203,19 @@ pub enum UrdfError {
     #[error(transparent)]
     Model(#[from] KinematicsError),
 }
+
+impl UrdfError {
+    /// The import option ([`UrdfOptions`](crate::UrdfOptions) field) this error is about, when
+    /// it is about one: `base_link` or `tip_link` for a link that does not exist or does not
+    /// make a chain, the option's name for an unusable option. A caller that took the options
+    /// from a file (a scenario's `urdf` field) points its error at that field.
+    pub fn option(&self) -> Option<&str> {
+        match self {
+            UrdfError::NoSuchLink { option, .. } => Some(option),
+            UrdfError::NotBelow { .. } | UrdfError::Branch { .. } => Some("tip_link"),
+            UrdfError::MultipleRoots { .. } => Some("base_link"),
+            UrdfError::Option { field, .. } => Some(field),
+            _ => None,
+        }
+    }
+}

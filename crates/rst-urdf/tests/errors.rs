@@ -295,3 +295,48 @@ fn ron_option_file_with_an_unknown_field() {
     std::fs::remove_dir_all(&dir).ok();
     insta::assert_snapshot!(msg);
 }
+
+/// An error about an import option names that option (`UrdfError::option`), so that a caller
+/// which took the options from its own file (a scenario's `urdf` field) can point at it; an
+/// error inside the URDF names none.
+#[test]
+fn option_errors_name_their_option() {
+    let base = |b: &str| UrdfOptions {
+        base_link: Some(b.into()),
+        ..Default::default()
+    };
+    let chain = |b: &str, t: &str| UrdfOptions {
+        base_link: Some(b.into()),
+        tip_link: Some(t.into()),
+        ..Default::default()
+    };
+    let centers = UrdfOptions {
+        centers_deg: Some(vec![0.0]),
+        ..Default::default()
+    };
+    let none = UrdfOptions::default();
+    let cases: [(String, &UrdfOptions, Option<&str>); 7] = [
+        (arm(""), &tip("hand"), Some("tip_link")),
+        (arm(""), &base("world"), Some("base_link")),
+        (arm(""), &chain("l2", "l1"), Some("tip_link")),
+        (arm(BRANCH), &none, Some("tip_link")),
+        (arm("  <link name=\"table\"/>\n"), &none, Some("base_link")),
+        (arm(""), &centers, Some("centers_deg")),
+        (
+            arm(r#"  <link name="slider"/>
+  <joint name="rail" type="prismatic">
+    <parent link="l2"/>
+    <child link="slider"/>
+    <axis xyz="1 0 0"/>
+    <limit lower="0" upper="0.5" effort="1" velocity="0.1"/>
+  </joint>
+"#),
+            &tip("slider"),
+            None,
+        ),
+    ];
+    for (text, options, option) in &cases {
+        let e = err_with(text, options);
+        assert_eq!(e.option(), *option, "{e}");
+    }
+}
