@@ -211,10 +211,10 @@ impl UrdfError {
     /// from a file (a scenario's `urdf` field) points its error at that field.
     pub fn option(&self) -> Option<&str> {
         match self {
-            UrdfError::NoSuchLink { option, .. } => Some(option),
+            UrdfError::NoSuchLink { option, .. } => Some(*option),
             UrdfError::NotBelow { .. } | UrdfError::Branch { .. } => Some("tip_link"),
             UrdfError::MultipleRoots { .. } => Some("base_link"),
-            UrdfError::Option { field, .. } => Some(field),
+            UrdfError::Option { field, .. } => Some(field.as_str()),
             _ => None,
         }
     }
