@@ -264,7 +264,7 @@ fn models_beside(missing: &Path) -> String {
 /// resolved arm file `model_path`, through [`rst_urdf::load_arm`]: an rst model, a URDF, or a
 /// RON file pointing at a URDF, with the arm's `urdf` options over the file's.
 ///
-/// Errors are located: a model file that does not load is [`ScenarioError::Model`] as before;
+/// Errors are located: an rst model file that does not load is [`ScenarioError::Model`];
 /// a URDF error about an option the arm sets points at that option (`arms[0].urdf.tip_link`),
 /// any other URDF error at the arm's `urdf` or `model` field, with the URDF's own file, line
 /// and element in the message.
