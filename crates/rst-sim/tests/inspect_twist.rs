@@ -62,7 +62,13 @@ fn library_rates(resolver: &str) -> Vec<f64> {
     let mut out = rst_core::JointCommand::zeros(7);
     let tick = rst_core::Tick::new(0, 0.08);
     r.start(&tick).unwrap();
-    r.step(&tick, &cmd, &state, &mut out).unwrap();
+    let kinematics = rst_testkit::pose_jacobian(&model, &state.q);
+    let input = rst_core::ResolverInput {
+        command: &cmd,
+        sensed: &state,
+        kinematics: &kinematics,
+    };
+    r.step(&tick, &input, &mut out).unwrap();
     out.qd.iter().copied().collect()
 }
 
