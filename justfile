@@ -11,11 +11,11 @@ fmt:
 # clippy on everything, warnings are errors
 lint:
     cargo fmt --all --check
-    cargo clippy --workspace --all-targets -- -D warnings
+    cargo clippy --workspace --all-targets --all-features -- -D warnings
 
 # the workspace tests (the README's test command)
 test:
-    cargo test --workspace
+    cargo test --workspace --all-features
 
 # API docs, warnings are errors
 doc:
@@ -27,7 +27,7 @@ scenarios:
 
 # run the criterion benches (release)
 bench:
-    cargo bench --workspace
+    cargo bench --workspace --all-features
 
 # what CI runs
 ci:

@@ -4,6 +4,7 @@
 //! on neither.
 
 use crate::check::Bad;
+use crate::node::AnyMsg;
 use crate::error::panic_message;
 use crate::report::{Histogram, StageAllocations};
 use crate::{ExecConfig, ExecError, SinkPhase, TimingReport};
@@ -269,3 +270,8 @@ impl Lap {
     }
 }
 
+
+/// Every output buffer of every node (in execution order) before tick 0, the outputs declared
+/// with an initial value holding it: what the consumers of a feedback edge read at tick 0, and
+/// what the producer's buffer holds when its first step writes it.
+pub(crate) type InitialValues = Vec<Vec<Box<dyn AnyMsg>>>;

@@ -3,7 +3,7 @@
 
 use crate::arm::ArmModules;
 use crate::driver::{
-    bad_output, guarded, module_failure, sink_failure, Failure, LoopContext,
+    bad_output, guarded, module_failure, sink_failure, Failure, InitialValues, LoopContext,
 };
 use crate::graph::{Graph, GraphBuilder};
 use crate::node::{AnyMsg, Outputs};
@@ -310,11 +310,6 @@ impl Executive {
         RunOutcome { report, error }
     }
 }
-
-/// Every output buffer of every node (in execution order) before tick 0, the outputs declared
-/// with an initial value holding it: what the consumers of a feedback edge read at tick 0, and
-/// what the producer's buffer holds when its first step writes it.
-pub(crate) type InitialValues = Vec<Vec<Box<dyn AnyMsg>>>;
 
 fn initial_values(graph: &mut Graph) -> Result<InitialValues, Failure> {
     let mut values = Vec::with_capacity(graph.nodes.len());

@@ -6,7 +6,8 @@
 //! buffers are made by the producing node ([`Node::make_output`], sized by the arm) before tick
 //! 0 and reused: a tick allocates nothing.
 //!
-//! The role traits of `rst-core` become nodes through the adapters of [`crate::arm`]; a node
+//! The role traits of `rst-core` become nodes through the adapters in `arm.rs`
+//! ([`KinematicsNode`](crate::KinematicsNode) and the others); a node
 //! that does not fit a role (a coordinator reading every arm's state) implements [`Node`]
 //! itself.
 

@@ -11,9 +11,8 @@
 use crate::check;
 use crate::driver::{
     bad_output, driver_failure, guarded, module_failure, sink_failure, AllocWindow, Lap,
-    LoopContext, LoopResult, StatusTrack,
+    InitialValues, LoopContext, LoopResult, StatusTrack,
 };
-use crate::executive::InitialValues;
 use crate::graph::Graph;
 use crate::node::{AnyMsg, Inputs, Outputs};
 use crate::pacer::Pacer;

@@ -25,10 +25,9 @@
 use crate::check;
 use crate::driver::{
     bad_output, driver_failure, guarded, module_failure, sink_failure, AllocWindow, Failure, Lap,
-    LoopContext, LoopResult, StatusTrack, SINK_RANK,
+    InitialValues, LoopContext, LoopResult, StatusTrack, SINK_RANK,
 };
 use crate::edge::{edge, recv_signal, signal, Inlet, Outlet, RecvFail, Warmup};
-use crate::executive::InitialValues;
 use crate::graph::{Graph, GraphNode};
 use crate::node::{AnyMsg, Inputs, Outputs};
 use crate::pacer::Pacer;

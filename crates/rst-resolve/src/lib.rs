@@ -1,6 +1,7 @@
 #![doc = include_str!("../README.md")]
 #![warn(missing_docs)]
 
+mod chol6;
 pub mod eigen6;
 pub mod params;
 pub mod shared;

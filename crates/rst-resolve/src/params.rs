@@ -20,7 +20,7 @@ pub enum Weighting {
     Constant(Vec<f64>),
     /// The paper's Run 4: each cycle, the joint nearest its center (in percent of the way to the
     /// hardstop on its side) gets 1, the farthest gets `max_ratio`, the others in proportion.
-    /// See [`crate::weighting::run4_weights`] for the exact formula.
+    /// See `weighting::run4_weights` in this crate for the exact formula.
     Dynamic {
         /// Weight of the joint farthest from its center, >= 1 (dimensionless); default 100,
         /// the paper's "magic 100".
@@ -29,7 +29,7 @@ pub enum Weighting {
     },
     /// Chan and Dubey's weighted least-norm joint-limit weighting (IEEE Trans. Robotics and
     /// Automation 11(2), 1995): `w_i = 1 + |dH/dq_i|` while joint `i` moves toward a limit
-    /// (`|dH/dq_i|` not decreasing), else 1. See [`crate::weighting::chan_dubey_gradient`].
+    /// (`|dH/dq_i|` not decreasing), else 1. See `weighting::chan_dubey_gradient` in this crate.
     JointLimit {
         /// Cap on a weight (reached at a hardstop, where `|dH/dq|` is infinite), > 1;
         /// default 1e8.
