@@ -25,7 +25,12 @@ impl Module for Kin {
     }
 }
 impl StateKinematics for Kin {
-    fn step(&mut self, _t: &Tick, s: &JointState, out: &mut PoseJacobian) -> Result<(), ModuleError> {
+    fn step(
+        &mut self,
+        _t: &Tick,
+        s: &JointState,
+        out: &mut PoseJacobian,
+    ) -> Result<(), ModuleError> {
         out.base_from_por.translation.vector.x = s.q[0];
         Ok(())
     }

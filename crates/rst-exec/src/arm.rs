@@ -76,10 +76,28 @@ impl ArmModules {
         let node = |role| NodeInfo::of_arm(&id, role);
         let port = |role: Role, name: &str| PortRef::new(format!("{id}/{role}"), name);
         graph
-            .node(node(Role::Kinematics), Box::new(KinematicsNode { module: kinematics, dof }))
-            .node(node(Role::Command), Box::new(CommandNode { module: source }))
-            .node(node(Role::Resolver), Box::new(ResolverNode { module: resolver, dof }))
-            .node(node(Role::Plant), Box::new(PlantNode { module: plant, dof }));
+            .node(
+                node(Role::Kinematics),
+                Box::new(KinematicsNode {
+                    module: kinematics,
+                    dof,
+                }),
+            )
+            .node(
+                node(Role::Command),
+                Box::new(CommandNode { module: source }),
+            )
+            .node(
+                node(Role::Resolver),
+                Box::new(ResolverNode {
+                    module: resolver,
+                    dof,
+                }),
+            )
+            .node(
+                node(Role::Plant),
+                Box::new(PlantNode { module: plant, dof }),
+            );
         let state = port(Role::Plant, STATE);
         for role in [Role::Kinematics, Role::Command, Role::Resolver] {
             graph.feedback(state.clone(), port(role, STATE));
@@ -88,8 +106,14 @@ impl ArmModules {
             graph.edge(port(Role::Kinematics, KINEMATICS), port(role, KINEMATICS));
         }
         graph
-            .edge(port(Role::Command, TASK_COMMAND), port(Role::Resolver, TASK_COMMAND))
-            .edge(port(Role::Resolver, JOINT_COMMAND), port(Role::Plant, JOINT_COMMAND))
+            .edge(
+                port(Role::Command, TASK_COMMAND),
+                port(Role::Resolver, TASK_COMMAND),
+            )
+            .edge(
+                port(Role::Resolver, JOINT_COMMAND),
+                port(Role::Plant, JOINT_COMMAND),
+            )
             .arm(ArmTap {
                 id: id.clone(),
                 dof,
@@ -152,7 +176,12 @@ impl Node for KinematicsNode {
         self.module.start(tick)
     }
 
-    fn step(&mut self, tick: &Tick, i: &Inputs<'_>, o: &mut Outputs<'_>) -> Result<(), ModuleError> {
+    fn step(
+        &mut self,
+        tick: &Tick,
+        i: &Inputs<'_>,
+        o: &mut Outputs<'_>,
+    ) -> Result<(), ModuleError> {
         let state = i.get::<PlantOutput>(0);
         self.module.step(tick, &state.sensed, o.get_mut(0))
     }
@@ -195,7 +224,12 @@ impl Node for CommandNode {
         self.module.start(tick)
     }
 
-    fn step(&mut self, tick: &Tick, i: &Inputs<'_>, o: &mut Outputs<'_>) -> Result<(), ModuleError> {
+    fn step(
+        &mut self,
+        tick: &Tick,
+        i: &Inputs<'_>,
+        o: &mut Outputs<'_>,
+    ) -> Result<(), ModuleError> {
         let state = i.get::<PlantOutput>(0);
         let kin = i.get::<PoseJacobian>(1);
         self.module.step(tick, &state.sensed, kin, o.get_mut(0))
@@ -246,7 +280,12 @@ impl Node for ResolverNode {
         self.module.start(tick)
     }
 
-    fn step(&mut self, tick: &Tick, i: &Inputs<'_>, o: &mut Outputs<'_>) -> Result<(), ModuleError> {
+    fn step(
+        &mut self,
+        tick: &Tick,
+        i: &Inputs<'_>,
+        o: &mut Outputs<'_>,
+    ) -> Result<(), ModuleError> {
         let input = ResolverInput {
             command: i.get::<TaskCommand>(0),
             sensed: &i.get::<PlantOutput>(1).sensed,
@@ -296,7 +335,12 @@ impl Node for PlantNode {
         self.module.initial(o.get_mut(0))
     }
 
-    fn step(&mut self, tick: &Tick, i: &Inputs<'_>, o: &mut Outputs<'_>) -> Result<(), ModuleError> {
+    fn step(
+        &mut self,
+        tick: &Tick,
+        i: &Inputs<'_>,
+        o: &mut Outputs<'_>,
+    ) -> Result<(), ModuleError> {
         self.module.step(tick, i.get(0), o.get_mut(0))
     }
 

@@ -82,7 +82,10 @@ pub(crate) fn pose_jacobian(kin: &PoseJacobian, dof: usize) -> Result<(), Bad> {
         "base_from_por",
         kin.base_from_por.translation.vector.as_slice(),
     )?;
-    finite("base_from_por", kin.base_from_por.rotation.coords.as_slice())?;
+    finite(
+        "base_from_por",
+        kin.base_from_por.rotation.coords.as_slice(),
+    )?;
     finite("jac_por_in_base", kin.jac_por_in_base.as_slice())?;
     Ok(())
 }

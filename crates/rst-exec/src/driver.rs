@@ -4,8 +4,8 @@
 //! on neither.
 
 use crate::check::Bad;
-use crate::node::AnyMsg;
 use crate::error::panic_message;
+use crate::node::AnyMsg;
 use crate::report::{Histogram, StageAllocations};
 use crate::{ExecConfig, ExecError, SinkPhase, TimingReport};
 use rst_core::{CommandStatus, ModuleError, PlantOutput};
@@ -112,11 +112,7 @@ pub(crate) fn module_failure(id: &str, rank: u64, tick: u64, f: Fault) -> Failur
             message: format!("unexpected sink error from a module call: {e}"),
         },
     };
-    Failure {
-        tick,
-        rank,
-        error,
-    }
+    Failure { tick, rank, error }
 }
 
 /// A bad output of node `id` (of rank `rank`) at `tick`.
@@ -136,11 +132,7 @@ pub(crate) fn bad_output(id: &str, rank: u64, tick: u64, bad: Bad) -> Failure {
             got,
         },
     };
-    Failure {
-        tick,
-        rank,
-        error,
-    }
+    Failure { tick, rank, error }
 }
 
 pub(crate) fn sink_failure(phase: SinkPhase, tick: u64, f: Fault) -> Failure {
@@ -269,7 +261,6 @@ impl Lap {
         }
     }
 }
-
 
 /// Every output buffer of every node (in execution order) before tick 0, the outputs declared
 /// with an initial value holding it: what the consumers of a feedback edge read at tick 0, and

@@ -201,7 +201,10 @@ pub struct GraphBuilder {
 impl fmt::Debug for GraphBuilder {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.debug_struct("GraphBuilder")
-            .field("nodes", &self.nodes.iter().map(|n| &n.0.id).collect::<Vec<_>>())
+            .field(
+                "nodes",
+                &self.nodes.iter().map(|n| &n.0.id).collect::<Vec<_>>(),
+            )
             .field("edges", &self.edges.len())
             .field("arms", &self.arms)
             .finish()
@@ -295,7 +298,10 @@ impl fmt::Debug for Graph {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.debug_struct("Graph")
             .field("nodes", &self.node_ids())
-            .field("arms", &self.arms.iter().map(|a| &a.tap.id).collect::<Vec<_>>())
+            .field(
+                "arms",
+                &self.arms.iter().map(|a| &a.tap.id).collect::<Vec<_>>(),
+            )
             .finish()
     }
 }
@@ -357,16 +363,16 @@ fn build(b: GraphBuilder) -> Result<Graph, GraphError> {
         } else {
             &ports[n].inputs
         };
-        let p = list
-            .iter()
-            .position(|p| p.name == r.port)
-            .ok_or_else(|| GraphError::UnknownPort {
-                place: place(),
-                direction: if output { "output" } else { "input" },
-                node: r.node.clone(),
-                port: r.port.clone(),
-                known: names(list),
-            })?;
+        let p =
+            list.iter()
+                .position(|p| p.name == r.port)
+                .ok_or_else(|| GraphError::UnknownPort {
+                    place: place(),
+                    direction: if output { "output" } else { "input" },
+                    node: r.node.clone(),
+                    port: r.port.clone(),
+                    known: names(list),
+                })?;
         Ok::<_, GraphError>((n, p))
     };
 
@@ -431,9 +437,15 @@ fn build(b: GraphBuilder) -> Result<Graph, GraphError> {
             reason,
         };
         if tap.id.is_empty() || tap.id.contains('/') {
-            return Err(bad_arm("an arm id must be non-empty and must not contain `/`".into()));
+            return Err(bad_arm(
+                "an arm id must be non-empty and must not contain `/`".into(),
+            ));
         }
-        if graph_arms.iter().take(i).any(|a: &GraphArm| a.tap.id == tap.id) {
+        if graph_arms
+            .iter()
+            .take(i)
+            .any(|a: &GraphArm| a.tap.id == tap.id)
+        {
             return Err(bad_arm("two arms have this id".into()));
         }
         if tap.dof == 0 {

@@ -10,8 +10,8 @@
 
 use crate::check;
 use crate::driver::{
-    bad_output, driver_failure, guarded, module_failure, sink_failure, AllocWindow, Lap,
-    InitialValues, LoopContext, LoopResult, StatusTrack,
+    bad_output, driver_failure, guarded, module_failure, sink_failure, AllocWindow, InitialValues,
+    Lap, LoopContext, LoopResult, StatusTrack,
 };
 use crate::graph::Graph;
 use crate::node::{AnyMsg, Inputs, Outputs};
@@ -41,7 +41,11 @@ pub(crate) fn run<'s>(
                 .collect()
         })
         .collect();
-    let mut cycles: Vec<ArmCycle> = graph.arms.iter().map(|a| ArmCycle::zeros(a.tap.dof)).collect();
+    let mut cycles: Vec<ArmCycle> = graph
+        .arms
+        .iter()
+        .map(|a| ArmCycle::zeros(a.tap.dof))
+        .collect();
     let mut hists: Vec<Histogram> = graph.nodes.iter().map(|_| Histogram::new()).collect();
     let mut sink_hist = Histogram::new();
     let mut tracks = vec![StatusTrack::new(); graph.arms.len()];

@@ -24,8 +24,8 @@
 
 use crate::check;
 use crate::driver::{
-    bad_output, driver_failure, guarded, module_failure, sink_failure, AllocWindow, Failure, Lap,
-    InitialValues, LoopContext, LoopResult, StatusTrack, SINK_RANK,
+    bad_output, driver_failure, guarded, module_failure, sink_failure, AllocWindow, Failure,
+    InitialValues, Lap, LoopContext, LoopResult, StatusTrack, SINK_RANK,
 };
 use crate::edge::{edge, recv_signal, signal, Inlet, Outlet, RecvFail, Warmup};
 use crate::graph::{Graph, GraphNode};
@@ -202,13 +202,9 @@ fn recv_input(inlet: &Inlet<Buf>, k: u64, id: &str, rank: u64) -> Result<Buf, Op
     match inlet.recv(k) {
         Ok(v) => Ok(v),
         Err(RecvFail::Gone) => Err(None),
-        Err(RecvFail::Tick { expected, got }) => Err(Some(mismatch(
-            id,
-            rank,
-            inlet.name.clone(),
-            expected,
-            got,
-        ))),
+        Err(RecvFail::Tick { expected, got }) => {
+            Err(Some(mismatch(id, rank, inlet.name.clone(), expected, got)))
+        }
     }
 }
 
@@ -297,7 +293,13 @@ fn node_stage(
         if !send_all(&w.outputs, &outs, k) {
             break;
         }
-        if w.done_tx.send(Stamped { tick: k, payload: () }).is_err() {
+        if w.done_tx
+            .send(Stamped {
+                tick: k,
+                payload: (),
+            })
+            .is_err()
+        {
             break;
         }
         allocs.tick_done();
@@ -449,7 +451,13 @@ pub(crate) fn run<'s>(
             let release = pacer.begin(k);
             let tick = Tick::new(k, dt_s);
             for tx in &tick_txs {
-                if tx.send(Stamped { tick: k, payload: tick }).is_err() {
+                if tx
+                    .send(Stamped {
+                        tick: k,
+                        payload: tick,
+                    })
+                    .is_err()
+                {
                     break 'ticks;
                 }
             }

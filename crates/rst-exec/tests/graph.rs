@@ -8,8 +8,8 @@ use common::*;
 use rst_core::{Message, ModuleError, PlantOutput, PoseJacobian, TaskCommand, Tick};
 use rst_exec::{
     AnyMsg, ArmModules, ArmTap, CaptureSink, ExecConfig, ExecError, Executive, GraphBuilder,
-    GraphError, Inputs, Node, NodeInfo, Outputs, PlantNode, PortDecl, PortRef, Ports, Role,
-    ResolverNode, Threads,
+    GraphError, Inputs, Node, NodeInfo, Outputs, PlantNode, PortDecl, PortRef, Ports, ResolverNode,
+    Role, Threads,
 };
 
 const BOTH: [Threads; 2] = [Threads::Single, Threads::PerStage];
@@ -320,7 +320,12 @@ fn run_coordinated(threads: Threads) -> (Vec<u8>, Vec<String>) {
     let mut config = ExecConfig::new(100.0, 40);
     config.threads = threads;
     let exec = Executive::from_graph(config, coordinated_graph()).expect("a valid graph");
-    let order = exec.graph().node_ids().iter().map(|s| s.to_string()).collect();
+    let order = exec
+        .graph()
+        .node_ids()
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
     let mut sink = CaptureSink::new();
     let report = exec.run(&mut sink).expect("the run completes");
     assert_eq!(report.ticks_run, 40);
@@ -360,7 +365,10 @@ fn a_node_reading_two_arms_runs_deterministically_in_both_drivers() {
     for threads in BOTH {
         for _ in 0..3 {
             let (bytes, _) = run_coordinated(threads);
-            assert!(bytes == single, "{threads:?} differs from the single-threaded run");
+            assert!(
+                bytes == single,
+                "{threads:?} differs from the single-threaded run"
+            );
         }
     }
     // and the coordination is real: each arm's command depends on the other arm

@@ -85,7 +85,10 @@ fn the_cycle_allocates_nothing_after_start_in_both_drivers() {
     let s = scenario(2);
     for threads in [Threads::Single, Threads::PerStage] {
         let (report, _) = run(&s, 150, false, threads, true);
-        assert!(!report.allocations.is_empty(), "{threads:?}: nothing measured");
+        assert!(
+            !report.allocations.is_empty(),
+            "{threads:?}: nothing measured"
+        );
         for a in &report.allocations {
             assert!(a.ticks_measured >= 149, "{threads:?}: {a:?}");
             assert_eq!(a.allocations, 0, "{threads:?}: stage {} allocated", a.stage);

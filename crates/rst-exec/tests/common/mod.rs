@@ -185,8 +185,7 @@ impl CommandSource for MockSource {
         let mean_q = sensed.q.mean();
         let x = kinematics.base_from_por.translation.vector.x;
         for i in 0..6 {
-            out.twist_por_in_base[i] =
-                0.1 * (tick.t_s + i as f64).sin() - 0.05 * mean_q - 0.01 * x;
+            out.twist_por_in_base[i] = 0.1 * (tick.t_s + i as f64).sin() - 0.05 * mean_q - 0.01 * x;
         }
         out.position_error_m = sensed.q.norm();
         out.angle_error_rad = mean_q.abs();
