@@ -79,7 +79,7 @@ pub enum ExecError {
     },
     /// The graph of nodes is not valid (checked before tick 0).
     #[error("invalid graph: {0}")]
-    Graph(#[from] crate::graph::GraphError),
+    Graph(Box<crate::graph::GraphError>),
     /// A module returned an error (from `start`, `initial`, `step` or `stop`).
     #[error("{id} failed at tick {tick}: {source}")]
     Module {
@@ -193,6 +193,12 @@ impl ExecError {
             Self::TickMismatch { expected, .. } => Some(*expected),
             Self::Config { .. } | Self::Graph(_) | Self::Internal { .. } => None,
         }
+    }
+}
+
+impl From<crate::graph::GraphError> for ExecError {
+    fn from(e: crate::graph::GraphError) -> Self {
+        Self::Graph(Box::new(e))
     }
 }
 

@@ -112,30 +112,30 @@ pub enum GraphError {
     /// The two ends of an edge carry different message types.
     #[error("edge {from} -> {to}: output type {from_type} does not match input type {to_type}")]
     TypeMismatch {
-        /// The output.
-        from: PortRef,
+        /// The output, `node.port`.
+        from: String,
         /// Its message type.
         from_type: &'static str,
-        /// The input.
-        to: PortRef,
+        /// The input, `node.port`.
+        to: String,
         /// Its message type.
         to_type: &'static str,
     },
     /// An input has two producers.
     #[error("input {input} has two producers: {first} and {second}")]
     TwoProducers {
-        /// The input.
-        input: PortRef,
-        /// The first producer connected.
-        first: PortRef,
+        /// The input, `node.port`.
+        input: String,
+        /// The first producer connected, `node.port`.
+        first: String,
         /// The second.
-        second: PortRef,
+        second: String,
     },
     /// An input has no producer.
     #[error("input {input} ({ty}) is not connected")]
     UnconnectedInput {
-        /// The input.
-        input: PortRef,
+        /// The input, `node.port`.
+        input: String,
         /// Its message type.
         ty: &'static str,
     },
@@ -148,16 +148,16 @@ pub enum GraphError {
     /// A delayed edge from an output that gives no initial value for tick 0.
     #[error("delayed edge {from} -> {to}: output {from} has no initial value for tick 0")]
     NoInitialValue {
-        /// The output.
-        from: PortRef,
-        /// The input.
-        to: PortRef,
+        /// The output, `node.port`.
+        from: String,
+        /// The input, `node.port`.
+        to: String,
     },
     /// An output nobody reads that is not declared optional.
     #[error("output {output} ({ty}) has no consumer and is not declared optional")]
     OrphanOutput {
-        /// The output.
-        output: PortRef,
+        /// The output, `node.port`.
+        output: String,
         /// Its message type.
         ty: &'static str,
     },
@@ -168,8 +168,8 @@ pub enum GraphError {
         arm: String,
         /// `"state"`, `"command"` or `"joint_command"`.
         tap: &'static str,
-        /// The port.
-        port: PortRef,
+        /// The port, `node.port`.
+        port: String,
         /// What it must be.
         expected: &'static str,
     },
@@ -329,6 +329,9 @@ fn names(ports: &[crate::node::PortDecl]) -> String {
         .join(", ")
 }
 
+/// Per node, per input: its producer (node, output, delayed, the output's name).
+type Producers = Vec<Vec<Option<(usize, usize, bool, PortRef)>>>;
+
 fn build(b: GraphBuilder) -> Result<Graph, GraphError> {
     let GraphBuilder { nodes, edges, arms } = b;
     let ports: Vec<Ports> = nodes.iter().map(|(_, n)| n.ports()).collect();
@@ -377,7 +380,7 @@ fn build(b: GraphBuilder) -> Result<Graph, GraphError> {
     };
 
     // inputs[n][p]: (producer node, output, delayed, the edge's output ref)
-    let mut producers: Vec<Vec<Option<(usize, usize, bool, PortRef)>>> =
+    let mut producers: Producers =
         ports.iter().map(|p| vec![None; p.inputs.len()]).collect();
     let mut consumers: Vec<Vec<Vec<(usize, usize, bool)>>> = ports
         .iter()
@@ -390,24 +393,24 @@ fn build(b: GraphBuilder) -> Result<Graph, GraphError> {
         let (out, inp) = (&ports[fnode].outputs[fport], &ports[tnode].inputs[tport]);
         if out.ty != inp.ty {
             return Err(GraphError::TypeMismatch {
-                from: e.from.clone(),
+                from: e.from.to_string(),
                 from_type: out.ty.name(),
-                to: e.to.clone(),
+                to: e.to.to_string(),
                 to_type: inp.ty.name(),
             });
         }
         if e.delayed && !out.initial {
             return Err(GraphError::NoInitialValue {
-                from: e.from.clone(),
-                to: e.to.clone(),
+                from: e.from.to_string(),
+                to: e.to.to_string(),
             });
         }
         let slot = &mut producers[tnode][tport];
         if let Some((_, _, _, first)) = slot {
             return Err(GraphError::TwoProducers {
-                input: e.to.clone(),
-                first: first.clone(),
-                second: e.from.clone(),
+                input: e.to.to_string(),
+                first: first.to_string(),
+                second: e.from.to_string(),
             });
         }
         *slot = Some((fnode, fport, e.delayed, e.from.clone()));
@@ -417,7 +420,7 @@ fn build(b: GraphBuilder) -> Result<Graph, GraphError> {
         for (p, prod) in list.iter().enumerate() {
             if prod.is_none() {
                 return Err(GraphError::UnconnectedInput {
-                    input: PortRef::new(&nodes[n].0.id, &ports[n].inputs[p].name),
+                    input: PortRef::new(&nodes[n].0.id, &ports[n].inputs[p].name).to_string(),
                     ty: ports[n].inputs[p].ty.name(),
                 });
             }
@@ -463,7 +466,7 @@ fn build(b: GraphBuilder) -> Result<Graph, GraphError> {
                 return Err(GraphError::BadTap {
                     arm: tap.id.clone(),
                     tap: name,
-                    port: r.clone(),
+                    port: r.to_string(),
                     expected,
                 });
             }
@@ -507,7 +510,7 @@ fn build(b: GraphBuilder) -> Result<Graph, GraphError> {
             let decl = &ports[n].outputs[p];
             if c.is_empty() && !tapped[n][p] && !decl.optional {
                 return Err(GraphError::OrphanOutput {
-                    output: PortRef::new(&nodes[n].0.id, &decl.name),
+                    output: PortRef::new(&nodes[n].0.id, &decl.name).to_string(),
                     ty: decl.ty.name(),
                 });
             }
@@ -573,7 +576,7 @@ fn build(b: GraphBuilder) -> Result<Graph, GraphError> {
 /// time (so the order is the declaration order wherever the edges allow).
 fn topological_order(
     nodes: &[(NodeInfo, Box<dyn Node>)],
-    producers: &[Vec<Option<(usize, usize, bool, PortRef)>>],
+    producers: &Producers,
 ) -> Result<Vec<usize>, GraphError> {
     let n = nodes.len();
     // preds[i]: nodes whose this-tick output node i reads
@@ -616,10 +619,7 @@ fn cycle_error(
     // walk predecessors until a node repeats
     let mut path = vec![start];
     let mut cur = start;
-    loop {
-        let Some(&p) = preds[cur].iter().find(|&&p| !done[p]) else {
-            break;
-        };
+    while let Some(&p) = preds[cur].iter().find(|&&p| !done[p]) {
         if let Some(pos) = path.iter().position(|&x| x == p) {
             let mut cycle: Vec<usize> = path[pos..].to_vec();
             cycle.reverse(); // producers first

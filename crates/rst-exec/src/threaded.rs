@@ -254,7 +254,7 @@ fn node_stage(
         }
     }
     let mut k = 0u64;
-    'run: while seeded {
+    'run: while seeded && k < u64::MAX {
         let tick = match recv_signal(&w.tick_rx, k) {
             Ok(t) => t,
             Err(RecvFail::Gone) => break,

@@ -193,7 +193,7 @@ fn orphan_outputs_unknown_ports_and_feedback_without_initial_value_are_refused()
     let mut g = GraphBuilder::new();
     g.node(info("a"), stub(vec![], vec![PortDecl::new::<Scalar>("x")]));
     match Executive::from_graph(ExecConfig::new(10.0, 3), g) {
-        Err(ExecError::Graph(GraphError::OrphanOutput { .. })) => {}
+        Err(ExecError::Graph(e)) => assert!(matches!(*e, GraphError::OrphanOutput { .. })),
         other => panic!("{other:?}"),
     }
 }

@@ -39,7 +39,7 @@ fn resolve(
         ..TaskCommand::default()
     };
     let mut out = JointCommand::zeros(arm.dof());
-    rst_testkit::ResolverDriver::new(&arm)
+    rst_testkit::ResolverDriver::new(arm)
         .step(&mut r, &Tick::new(0, 0.08), &cmd, &state, &mut out)
         .unwrap();
     out
