@@ -380,8 +380,7 @@ fn build(b: GraphBuilder) -> Result<Graph, GraphError> {
     };
 
     // inputs[n][p]: (producer node, output, delayed, the edge's output ref)
-    let mut producers: Producers =
-        ports.iter().map(|p| vec![None; p.inputs.len()]).collect();
+    let mut producers: Producers = ports.iter().map(|p| vec![None; p.inputs.len()]).collect();
     let mut consumers: Vec<Vec<Vec<(usize, usize, bool)>>> = ports
         .iter()
         .map(|p| vec![Vec::new(); p.outputs.len()])
