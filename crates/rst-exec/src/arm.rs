@@ -144,6 +144,23 @@ pub const TASK_COMMAND: &str = "task_command";
 /// A joint command (`JointCommand`).
 pub const JOINT_COMMAND: &str = "joint_command";
 
+/// The node's `kind`, `start` and `stop` are its module's.
+macro_rules! forward_lifecycle {
+    () => {
+        fn kind(&self) -> &'static str {
+            self.module.kind()
+        }
+
+        fn start(&mut self, tick: &Tick) -> Result<(), ModuleError> {
+            self.module.start(tick)
+        }
+
+        fn stop(&mut self) -> Result<(), ModuleError> {
+            self.module.stop()
+        }
+    };
+}
+
 fn bad(b: check::Bad) -> BadOutput {
     BadOutput(b)
 }
@@ -157,9 +174,7 @@ pub struct KinematicsNode {
 }
 
 impl Node for KinematicsNode {
-    fn kind(&self) -> &'static str {
-        self.module.kind()
-    }
+    forward_lifecycle!();
 
     fn ports(&self) -> Ports {
         Ports {
@@ -170,10 +185,6 @@ impl Node for KinematicsNode {
 
     fn make_output(&self, _port: usize) -> Box<dyn AnyMsg> {
         buffer(PoseJacobian::zeros(self.dof))
-    }
-
-    fn start(&mut self, tick: &Tick) -> Result<(), ModuleError> {
-        self.module.start(tick)
     }
 
     fn step(
@@ -189,10 +200,6 @@ impl Node for KinematicsNode {
     fn check(&self, o: &Outputs<'_>) -> Result<(), BadOutput> {
         check::pose_jacobian(o.get(0), self.dof).map_err(bad)
     }
-
-    fn stop(&mut self) -> Result<(), ModuleError> {
-        self.module.stop()
-    }
 }
 
 /// [`CommandSource`] as a node: `state`, `kinematics` -> `task_command`.
@@ -202,9 +209,7 @@ pub struct CommandNode {
 }
 
 impl Node for CommandNode {
-    fn kind(&self) -> &'static str {
-        self.module.kind()
-    }
+    forward_lifecycle!();
 
     fn ports(&self) -> Ports {
         Ports {
@@ -218,10 +223,6 @@ impl Node for CommandNode {
 
     fn make_output(&self, _port: usize) -> Box<dyn AnyMsg> {
         buffer(TaskCommand::default())
-    }
-
-    fn start(&mut self, tick: &Tick) -> Result<(), ModuleError> {
-        self.module.start(tick)
     }
 
     fn step(
@@ -238,10 +239,6 @@ impl Node for CommandNode {
     fn check(&self, o: &Outputs<'_>) -> Result<(), BadOutput> {
         check::task_command(o.get(0)).map_err(bad)
     }
-
-    fn stop(&mut self) -> Result<(), ModuleError> {
-        self.module.stop()
-    }
 }
 
 /// [`Resolver`] as a node: `task_command`, `state`, `kinematics` -> `joint_command`.
@@ -253,9 +250,7 @@ pub struct ResolverNode {
 }
 
 impl Node for ResolverNode {
-    fn kind(&self) -> &'static str {
-        self.module.kind()
-    }
+    forward_lifecycle!();
 
     fn ports(&self) -> Ports {
         Ports {
@@ -276,10 +271,6 @@ impl Node for ResolverNode {
         self.module.set_diagnostics(diagnostics);
     }
 
-    fn start(&mut self, tick: &Tick) -> Result<(), ModuleError> {
-        self.module.start(tick)
-    }
-
     fn step(
         &mut self,
         tick: &Tick,
@@ -297,10 +288,6 @@ impl Node for ResolverNode {
     fn check(&self, o: &Outputs<'_>) -> Result<(), BadOutput> {
         check::joint_command(o.get(0), self.dof).map_err(bad)
     }
-
-    fn stop(&mut self) -> Result<(), ModuleError> {
-        self.module.stop()
-    }
 }
 
 /// [`Plant`] as a node: `joint_command` -> `state` (with the plant's initial state).
@@ -312,9 +299,7 @@ pub struct PlantNode {
 }
 
 impl Node for PlantNode {
-    fn kind(&self) -> &'static str {
-        self.module.kind()
-    }
+    forward_lifecycle!();
 
     fn ports(&self) -> Ports {
         Ports {
@@ -325,10 +310,6 @@ impl Node for PlantNode {
 
     fn make_output(&self, _port: usize) -> Box<dyn AnyMsg> {
         buffer(PlantOutput::at_rest(&JointVec::zeros(self.dof)))
-    }
-
-    fn start(&mut self, tick: &Tick) -> Result<(), ModuleError> {
-        self.module.start(tick)
     }
 
     fn initial(&mut self, o: &mut Outputs<'_>) -> Result<(), ModuleError> {
@@ -346,9 +327,5 @@ impl Node for PlantNode {
 
     fn check(&self, o: &Outputs<'_>) -> Result<(), BadOutput> {
         check::plant_output(o.get(0), self.dof).map_err(bad)
-    }
-
-    fn stop(&mut self) -> Result<(), ModuleError> {
-        self.module.stop()
     }
 }
