@@ -113,7 +113,7 @@ pub struct SensorSpec {
     pub quantization_deg: f64,
 }
 
-/// The model file, as written (degrees). [`ArmModel::from_spec`] checks and converts it.
+/// The model file, as written (degrees). [`ArmModel::from_spec`](crate::ArmModel::from_spec) checks and converts it.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ArmSpec {
