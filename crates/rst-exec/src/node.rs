@@ -136,6 +136,13 @@ pub fn buffer<T: Message + Clone>(value: T) -> Box<dyn AnyMsg> {
     Box::new(value)
 }
 
+/// A tapped buffer as its message type (checked when the graph was built).
+pub(crate) fn downcast<T: Message>(b: &dyn AnyMsg) -> &T {
+    b.as_any()
+        .downcast_ref::<T>()
+        .expect("tap types are checked when the graph is built")
+}
+
 /// Where one input of a node reads from in the single-threaded driver.
 #[derive(Clone, Copy, Debug)]
 pub(crate) enum Source {

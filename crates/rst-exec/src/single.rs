@@ -14,7 +14,7 @@ use crate::driver::{
     Lap, LoopContext, LoopResult, StatusTrack,
 };
 use crate::graph::Graph;
-use crate::node::{AnyMsg, Inputs, Outputs};
+use crate::node::{downcast, AnyMsg, Inputs, Outputs};
 use crate::pacer::Pacer;
 use crate::report::{Histogram, ModuleTiming};
 use crate::{CycleSink, ExecError, SinkPhase, TimingReport};
@@ -165,11 +165,4 @@ pub(crate) fn run<'s>(
         timing,
         allocations: allocs.report("driver".into()).into_iter().collect(),
     }
-}
-
-/// A tapped buffer as its message type (checked when the graph was built).
-pub(crate) fn downcast<T: Message>(b: &dyn AnyMsg) -> &T {
-    b.as_any()
-        .downcast_ref::<T>()
-        .expect("tap types are checked when the graph is built")
 }

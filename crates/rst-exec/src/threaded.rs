@@ -29,10 +29,9 @@ use crate::driver::{
 };
 use crate::edge::{edge, recv_signal, signal, Inlet, Outlet, RecvFail, Warmup};
 use crate::graph::{Graph, GraphNode};
-use crate::node::{AnyMsg, Inputs, Outputs};
+use crate::node::{downcast, AnyMsg, Inputs, Outputs};
 use crate::pacer::Pacer;
 use crate::report::{Histogram, ModuleTiming, StageAllocations};
-use crate::single::downcast;
 use crate::{CycleSink, ExecError, SinkPhase, TimingReport};
 use crossbeam_channel::{Receiver, Sender};
 use rst_core::{ArmCycle, JointCommand, Message, PlantOutput, Stamped, TaskCommand, Tick};
