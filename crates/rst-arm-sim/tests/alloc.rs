@@ -34,7 +34,7 @@ fn step_and_initial_allocate_nothing() {
     });
     assert_eq!(n, 0, "the plant allocated {n} times");
     assert!(
-        out.flags.iter().any(|f| f.0 != 0),
+        out.flags.iter().any(|f| f.bits() != 0),
         "no branch with flags was exercised"
     );
 }

@@ -221,7 +221,7 @@ fn bits(outs: &[PlantOutput]) -> Vec<u64> {
                 .chain(o.sensed.q.iter())
                 .chain(o.sensed.qd.iter())
                 .map(|v| v.to_bits())
-                .chain(o.flags.iter().map(|f| f.0 as u64))
+                .chain(o.flags.iter().map(|f| u64::from(f.bits())))
                 .collect::<Vec<_>>()
         })
         .collect()
@@ -281,6 +281,6 @@ fn ideal_arm_senses_the_truth() {
             assert_eq!(o.actual.qd[i], c.qd[i]);
         }
         assert_eq!(o.sensed, o.actual);
-        assert!(o.flags.iter().all(|f| f.0 == 0));
+        assert!(o.flags.iter().all(|f| f.is_empty()));
     }
 }

@@ -149,32 +149,41 @@ impl JointState {
     }
 }
 
-/// Bit set of reasons why a resolver altered its command, or of conditions it met.
+/// Bit set of reasons why a resolver altered its command, or of conditions it met (a
+/// `bitflags` set: `insert`, `contains`, `|`, `bits`, `from_bits_retain`, ...).
 /// Stable bit values: they are recorded in MCAP and documented in `docs/recording.md`.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
-pub struct Reasons(pub u32);
+pub struct Reasons(u32);
+
+bitflags::bitflags! {
+    impl Reasons: u32 {
+        /// Smallest singular value below the damping threshold: damping was added.
+        const DAMPED = 1 << 0;
+        /// Some joint rate would have exceeded its limit: the whole vector was scaled down.
+        const RATE_LIMITED = 1 << 1;
+        /// A joint at a hardstop was commanded further into it (see
+        /// `ResolverDiagnostics::at_stop`).
+        const AT_STOP = 1 << 2;
+        /// The task could not be met exactly (residual above tolerance).
+        const RESIDUAL = 1 << 3;
+        /// The input twist or state was not finite; a zero command was issued instead.
+        const NON_FINITE_INPUT = 1 << 4;
+        /// Near a singularity (condition number above the warning threshold), even if undamped.
+        const NEAR_SINGULAR = 1 << 5;
+        /// Only some task rows were resolved (a `TaskMask` other than full).
+        const MASKED = 1 << 6;
+        /// A joint at a stop was removed from the solution (locked) and the task resolved
+        /// without it.
+        const JOINT_LOCKED = 1 << 7;
+    }
+}
 
 impl Reasons {
-    /// No alteration: the exact law was applied.
-    pub const NONE: Reasons = Reasons(0);
-    /// Smallest singular value below the damping threshold: damping was added.
-    pub const DAMPED: Reasons = Reasons(1 << 0);
-    /// Some joint rate would have exceeded its limit: the whole vector was scaled down.
-    pub const RATE_LIMITED: Reasons = Reasons(1 << 1);
-    /// A joint at a hardstop was commanded further into it (see `ResolverDiagnostics::at_stop`).
-    pub const AT_STOP: Reasons = Reasons(1 << 2);
-    /// The task could not be met exactly (residual above tolerance).
-    pub const RESIDUAL: Reasons = Reasons(1 << 3);
-    /// The input twist or state was not finite; a zero command was issued instead.
-    pub const NON_FINITE_INPUT: Reasons = Reasons(1 << 4);
-    /// Near a singularity (condition number above the warning threshold), even if undamped.
-    pub const NEAR_SINGULAR: Reasons = Reasons(1 << 5);
-    /// Only some task rows were resolved (a `TaskMask` other than full).
-    pub const MASKED: Reasons = Reasons(1 << 6);
-    /// A joint at a stop was removed from the solution (locked) and the task resolved without it.
-    pub const JOINT_LOCKED: Reasons = Reasons(1 << 7);
+    /// No alteration: the exact law was applied (the empty set).
+    pub const NONE: Reasons = Reasons::empty();
 
-    /// Every named reason with its stable name, for recording and printing.
+    /// Every named reason with its stable name, for recording and printing (the recorded
+    /// names are lower case, unlike the constants').
     pub const ALL: [(Reasons, &'static str); 8] = [
         (Self::DAMPED, "damped"),
         (Self::RATE_LIMITED, "rate_limited"),
@@ -186,34 +195,12 @@ impl Reasons {
         (Self::JOINT_LOCKED, "joint_locked"),
     ];
 
-    /// True when every bit of `other` is set.
-    pub fn contains(&self, other: Reasons) -> bool {
-        self.0 & other.0 == other.0 && other.0 != 0
-    }
-
-    /// Set the bits of `other`.
-    pub fn insert(&mut self, other: Reasons) {
-        self.0 |= other.0;
-    }
-
-    /// True when no bit is set.
-    pub fn is_empty(&self) -> bool {
-        self.0 == 0
-    }
-
-    /// Names of the set bits, in bit order.
+    /// Stable names of the set bits, in bit order (unnamed bits are skipped).
     pub fn names(&self) -> impl Iterator<Item = &'static str> + '_ {
         Self::ALL
             .iter()
             .filter(|(r, _)| self.contains(*r))
             .map(|(_, n)| *n)
-    }
-}
-
-impl std::ops::BitOr for Reasons {
-    type Output = Reasons;
-    fn bitor(self, rhs: Reasons) -> Reasons {
-        Reasons(self.0 | rhs.0)
     }
 }
 
@@ -288,37 +275,32 @@ impl JointCommand {
     }
 }
 
-/// Per-joint events of a plant step, as bits.
+/// Per-joint events of a plant step, as a `bitflags` set.
+/// Stable bit values: they are recorded in MCAP and documented in `docs/recording.md`.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
-pub struct JointFlags(pub u8);
+pub struct JointFlags(u8);
+
+bitflags::bitflags! {
+    impl JointFlags: u8 {
+        /// The joint rests on its low hardstop.
+        const AT_LOW_STOP = 1 << 0;
+        /// The joint rests on its high hardstop.
+        const AT_HIGH_STOP = 1 << 1;
+        /// The joint hit a stop during this step (an event: set only on the step of contact).
+        const HIT_STOP = 1 << 2;
+        /// The motor's rate limit clipped the rate during this step.
+        const RATE_LIMITED = 1 << 3;
+        /// The motor's acceleration limit clipped the rate change during this step.
+        const ACCEL_LIMITED = 1 << 4;
+        /// The sensor dropped out: the sensed value is the last one held.
+        const SENSOR_DROPOUT = 1 << 5;
+    }
+}
 
 impl JointFlags {
-    /// The joint rests on its low hardstop.
-    pub const AT_LOW_STOP: JointFlags = JointFlags(1 << 0);
-    /// The joint rests on its high hardstop.
-    pub const AT_HIGH_STOP: JointFlags = JointFlags(1 << 1);
-    /// The joint hit a stop during this step (an event: set only on the step of contact).
-    pub const HIT_STOP: JointFlags = JointFlags(1 << 2);
-    /// The motor's rate limit clipped the rate during this step.
-    pub const RATE_LIMITED: JointFlags = JointFlags(1 << 3);
-    /// The motor's acceleration limit clipped the rate change during this step.
-    pub const ACCEL_LIMITED: JointFlags = JointFlags(1 << 4);
-    /// The sensor dropped out: the sensed value is the last one held.
-    pub const SENSOR_DROPOUT: JointFlags = JointFlags(1 << 5);
-
-    /// True when every bit of `other` is set.
-    pub fn contains(&self, other: JointFlags) -> bool {
-        self.0 & other.0 == other.0 && other.0 != 0
-    }
-
-    /// Set the bits of `other`.
-    pub fn insert(&mut self, other: JointFlags) {
-        self.0 |= other.0;
-    }
-
     /// True when the joint is on either stop.
     pub fn at_stop(&self) -> bool {
-        self.0 & (Self::AT_LOW_STOP.0 | Self::AT_HIGH_STOP.0) != 0
+        self.intersects(Self::AT_LOW_STOP | Self::AT_HIGH_STOP)
     }
 }
 
@@ -357,18 +339,35 @@ mod tests {
 
     #[test]
     fn reasons_bits_are_distinct_and_named() {
-        let mut all = 0u32;
+        let mut all = Reasons::empty();
         for (r, _) in Reasons::ALL {
-            assert_eq!(r.0.count_ones(), 1);
-            assert_eq!(all & r.0, 0, "bit reused");
-            all |= r.0;
+            assert_eq!(r.bits().count_ones(), 1);
+            assert!(!all.intersects(r), "bit reused");
+            all |= r;
         }
+        // every flag has a recorded name, and no name is left without its flag
+        assert_eq!(all, Reasons::all());
         let r = Reasons::DAMPED | Reasons::RATE_LIMITED;
         assert_eq!(
             r.names().collect::<Vec<_>>(),
             vec!["damped", "rate_limited"]
         );
-        assert!(!Reasons::NONE.contains(Reasons::NONE));
+        assert_eq!(Reasons::NONE.names().count(), 0);
+        assert!(Reasons::NONE.is_empty());
+        // unnamed bits are kept, and skipped by `names`
+        let odd = Reasons::from_bits_retain(1 << 31 | 1);
+        assert_eq!(odd.bits(), 1 << 31 | 1);
+        assert_eq!(odd.names().collect::<Vec<_>>(), vec!["damped"]);
+    }
+
+    #[test]
+    fn flag_sets_serialise_as_their_bits() {
+        // the file forms that were written before the sets were `bitflags` ones
+        let r = Reasons::DAMPED | Reasons::AT_STOP;
+        assert_eq!(ron::to_string(&r).expect("ron"), "(5)");
+        assert_eq!(ron::from_str::<Reasons>("(5)").expect("ron"), r);
+        let f = JointFlags::HIT_STOP | JointFlags::AT_HIGH_STOP;
+        assert_eq!(ron::to_string(&f).expect("ron"), "(6)");
     }
 
     #[test]

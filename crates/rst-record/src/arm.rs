@@ -138,7 +138,7 @@ impl ArmState {
             sensed_velocity: c.sensed.qd.as_slice(),
             flags: FlagBits(&c.plant_flags),
             at_stop: FlagTest(&c.plant_flags, STOP_BITS),
-            rate_limited: FlagTest(&c.plant_flags, JointFlags::RATE_LIMITED.0),
+            rate_limited: FlagTest(&c.plant_flags, JointFlags::RATE_LIMITED.bits()),
         };
         out.emit_as(self.ch_joint_state, &js, |b| js.proto(b))?;
 
@@ -232,7 +232,7 @@ impl ArmState {
             rate_scale: d.rate_scale,
             damping: d.damping,
             at_stop: &d.at_stop,
-            reasons: d.reasons.0,
+            reasons: d.reasons.bits(),
             reason_names: ReasonNames(d.reasons),
         };
         out.emit_as(self.ch_resolver, &res, |b| res.proto(b))?;

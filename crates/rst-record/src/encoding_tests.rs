@@ -54,8 +54,8 @@ fn record(s: &RecorderSetup, encoding: Encoding) -> Vec<u8> {
             1 => c.joint_command.diagnostics.condition = f64::INFINITY,
             2 => c.actual.q[3] = f64::NAN, // an invalid arm this cycle
             3 => {
-                c.plant_flags[2] = JointFlags(JointFlags::AT_HIGH_STOP.0 | JointFlags::HIT_STOP.0);
-                c.plant_flags[5] = JointFlags(0xff); // every bit, some undefined
+                c.plant_flags[2] = JointFlags::AT_HIGH_STOP | JointFlags::HIT_STOP;
+                c.plant_flags[5] = JointFlags::from_bits_retain(0xff); // every bit, some undefined
                 c.joint_command.diagnostics.reasons = Reasons::AT_STOP
                     | Reasons::RATE_LIMITED
                     | Reasons::DAMPED

@@ -67,7 +67,7 @@ impl EventLog {
                 push("hit_stop", side(f));
                 self.counts.hit_stop[j] += 1;
             }
-            let (now_at, was_at) = (f.0 & STOP_BITS != 0, p.0 & STOP_BITS != 0);
+            let (now_at, was_at) = (f.bits() & STOP_BITS != 0, p.bits() & STOP_BITS != 0);
             if now_at && !was_at {
                 push("stop_begin", side(f));
             } else if !now_at && was_at {
@@ -141,7 +141,7 @@ impl EventLog {
 }
 
 /// The plant flags of a joint resting on either stop.
-pub(crate) const STOP_BITS: u8 = JointFlags::AT_LOW_STOP.0 | JointFlags::AT_HIGH_STOP.0;
+pub(crate) const STOP_BITS: u8 = JointFlags::AT_LOW_STOP.union(JointFlags::AT_HIGH_STOP).bits();
 
 fn side(f: JointFlags) -> &'static str {
     if f.contains(JointFlags::AT_LOW_STOP) {

@@ -83,7 +83,7 @@ impl Serialize for FlagBits<'_> {
     fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
         let mut seq = s.serialize_seq(Some(self.0.len()))?;
         for f in self.0 {
-            seq.serialize_element(&f.0)?;
+            seq.serialize_element(&f.bits())?;
         }
         seq.end()
     }
@@ -96,7 +96,7 @@ impl Serialize for FlagTest<'_> {
     fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
         let mut seq = s.serialize_seq(Some(self.0.len()))?;
         for f in self.0 {
-            seq.serialize_element(&(f.0 & self.1 != 0))?;
+            seq.serialize_element(&(f.bits() & self.1 != 0))?;
         }
         seq.end()
     }
@@ -379,14 +379,14 @@ impl JointStateMsg<'_> {
         packed_doubles(b, 6, self.commanded_velocity);
         packed_doubles(b, 7, self.sensed_position);
         packed_doubles(b, 8, self.sensed_velocity);
-        packed_u8(b, 9, self.flags.0.iter().map(|f| f.0));
+        packed_u8(b, 9, self.flags.0.iter().map(|f| f.bits()));
         packed_u8(
             b,
             10,
             self.at_stop
                 .0
                 .iter()
-                .map(|f| u8::from(f.0 & self.at_stop.1 != 0)),
+                .map(|f| u8::from(f.bits() & self.at_stop.1 != 0)),
         );
         packed_u8(
             b,
@@ -394,7 +394,7 @@ impl JointStateMsg<'_> {
             self.rate_limited
                 .0
                 .iter()
-                .map(|f| u8::from(f.0 & self.rate_limited.1 != 0)),
+                .map(|f| u8::from(f.bits() & self.rate_limited.1 != 0)),
         );
     }
 }

@@ -537,7 +537,7 @@ fn events_report_stop_contacts_rate_limits_and_status_changes() {
             CommandStatus::Stalled
         };
         match k {
-            3 => c.plant_flags[3] = JointFlags(JointFlags::HIT_STOP.0 | JointFlags::AT_HIGH_STOP.0),
+            3 => c.plant_flags[3] = JointFlags::HIT_STOP | JointFlags::AT_HIGH_STOP,
             4 => {
                 c.plant_flags[3] = JointFlags::AT_HIGH_STOP;
                 c.plant_flags[1] = JointFlags::RATE_LIMITED;

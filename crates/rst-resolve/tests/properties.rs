@@ -90,9 +90,11 @@ proptest! {
         prop_assert!(rel <= 1e-9, "relative residual {rel:e}");
         // Conditions may be reported (a joint on a stop, an ill-conditioned weighted Jacobian),
         // but nothing is altered.
-        let altered = out.diagnostics.reasons.0
-            & !(rst_core::Reasons::AT_STOP.0 | rst_core::Reasons::NEAR_SINGULAR.0);
-        prop_assert!(altered == 0, "reasons {:?}", out.diagnostics.reasons);
+        let altered = out
+            .diagnostics
+            .reasons
+            .difference(rst_core::Reasons::AT_STOP | rst_core::Reasons::NEAR_SINGULAR);
+        prop_assert!(altered.is_empty(), "reasons {:?}", out.diagnostics.reasons);
     }
 
     /// Optimality (Eq. 5): `A qd` lies in the range of `J^T`, i.e. `N^T A qd = 0` for a basis `N`

@@ -161,7 +161,7 @@ impl Resolution {
             damping: d.damping,
             weights: d.weights.iter().copied().collect(),
             at_stop: d.at_stop.clone(),
-            reasons: d.reasons.0,
+            reasons: d.reasons.bits(),
             reason_names: d.reasons.names().map(str::to_string).collect(),
         })
     }

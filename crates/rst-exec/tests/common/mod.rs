@@ -503,14 +503,14 @@ impl CycleSink for HashSink {
             self.eat_all(c.actual.q.as_slice());
             self.eat_all(c.actual.qd.as_slice());
             for f in &c.plant_flags {
-                self.eat(u64::from(f.0));
+                self.eat(u64::from(f.bits()));
             }
             self.eat_all(c.command.twist_por_in_base.as_slice());
             self.eat(c.command.status as u64);
             self.eat_all(c.joint_command.qd.as_slice());
             self.eat_all(c.joint_command.diagnostics.weights.as_slice());
             self.eat(c.joint_command.diagnostics.condition.to_bits());
-            self.eat(u64::from(c.joint_command.diagnostics.reasons.0));
+            self.eat(u64::from(c.joint_command.diagnostics.reasons.bits()));
         }
         self.cycles += 1;
         Ok(())
@@ -560,7 +560,7 @@ pub fn cycle_bits(cycles: &[(Tick, Vec<ArmCycle>)]) -> Vec<u64> {
             f(&mut v, c.sensed.qd.as_slice());
             f(&mut v, c.actual.q.as_slice());
             f(&mut v, c.actual.qd.as_slice());
-            v.extend(c.plant_flags.iter().map(|x| u64::from(x.0)));
+            v.extend(c.plant_flags.iter().map(|x| u64::from(x.bits())));
             let cmd = &c.command;
             f(&mut v, cmd.twist_por_in_base.as_slice());
             v.extend(cmd.mask.0.iter().map(|b| u64::from(*b)));
@@ -585,7 +585,7 @@ pub fn cycle_bits(cycles: &[(Tick, Vec<ArmCycle>)]) -> Vec<u64> {
             );
             f(&mut v, d.weights.as_slice());
             v.extend(d.at_stop.iter().map(|b| u64::from(*b)));
-            v.push(u64::from(d.reasons.0));
+            v.push(u64::from(d.reasons.bits()));
         }
     }
     v

@@ -141,16 +141,14 @@ pub(crate) fn sigma_min(jac: &Matrix6xX<f64>) -> f64 {
 }
 
 /// Reasons that mean "the command deliberately differs from the exact solution".
-const ALTERED: Reasons = Reasons(
-    Reasons::DAMPED.0
-        | Reasons::RATE_LIMITED.0
-        | Reasons::RESIDUAL.0
-        | Reasons::NON_FINITE_INPUT.0
-        | Reasons::JOINT_LOCKED.0,
-);
+const ALTERED: Reasons = Reasons::DAMPED
+    .union(Reasons::RATE_LIMITED)
+    .union(Reasons::RESIDUAL)
+    .union(Reasons::NON_FINITE_INPUT)
+    .union(Reasons::JOINT_LOCKED);
 
 fn altered(r: Reasons) -> bool {
-    r.0 & ALTERED.0 != 0
+    r.intersects(ALTERED)
 }
 
 /// `J qd = x_dot` where achievable; the reported residual is the true one; a damped command
@@ -365,7 +363,7 @@ pub fn diagnostics_filled(make: Factory, opts: &SuiteOptions) {
             d.damping = -1.0;
             d.weights.fill(-1.0);
             d.at_stop.fill(true);
-            d.reasons = Reasons(u32::MAX);
+            d.reasons = Reasons::from_bits_retain(u32::MAX);
             out.qd.fill(f64::NAN);
             driver
                 .step(r.as_mut(), &Tick::new(0, 0.08), &cmd, &state, &mut out)
@@ -377,13 +375,13 @@ pub fn diagnostics_filled(make: Factory, opts: &SuiteOptions) {
                 "{}: at_stop not reset",
                 arm.name()
             );
-            let known = Reasons::ALL.iter().fold(0, |a, (r, _)| a | r.0);
+            let known = Reasons::ALL.iter().fold(0, |a, (r, _)| a | r.bits());
             assert_eq!(
-                d.reasons.0 & !known,
+                d.reasons.bits() & !known,
                 0,
                 "{}: unknown reason bits {:#x}",
                 arm.name(),
-                d.reasons.0
+                d.reasons.bits()
             );
             assert_eq!(
                 d.rate_scale < 1.0,
