@@ -13,7 +13,7 @@
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use rst_core::{ArmCycle, Tick};
 use rst_record::testing::{Discard, SineMotion};
-use rst_record::{ArmSetup, Compression, Encoding, McapRecorder, RecorderOptions, RecorderSetup};
+use rst_record::{Compression, Encoding, McapRecorder, PlacedArm, RecorderOptions, RecorderSetup};
 use std::hint::black_box;
 
 const RATE_HZ: f64 = 1000.0;
@@ -21,7 +21,7 @@ const RATE_HZ: f64 = 1000.0;
 fn setup() -> RecorderSetup {
     let model = rst_testkit::k1607();
     let arms = (0..2)
-        .map(|i| ArmSetup {
+        .map(|i| PlacedArm {
             id: format!("arm{}", i + 1),
             model: model.clone(),
             world_from_base: nalgebra::Isometry3::translation(0.0, -0.3 * i as f64, 0.0),

@@ -5,6 +5,7 @@ pub mod analysis;
 mod error;
 mod fk;
 pub mod model;
+mod placed;
 pub mod pose;
 mod stage;
 
@@ -12,5 +13,6 @@ pub use analysis::{JacobianSvd, RANK_RTOL};
 pub use error::KinematicsError;
 pub use fk::{fk_calls_on_this_thread, forward_kinematics, jacobian, Kinematics};
 pub use model::{ArmModel, ArmSpec, Geometry, Joint, PlantDefaults};
+pub use placed::PlacedArm;
 pub use pose::{from_rpy, pose_error, rotation_vector, rpy};
 pub use stage::KinematicsStage;

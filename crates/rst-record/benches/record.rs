@@ -4,7 +4,7 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use rst_core::{ArmCycle, Tick};
 use rst_record::testing::Discard;
-use rst_record::{ArmSetup, McapRecorder, RecorderOptions, RecorderSetup};
+use rst_record::{McapRecorder, PlacedArm, RecorderOptions, RecorderSetup};
 use std::hint::black_box;
 use std::io::Cursor;
 
@@ -13,7 +13,7 @@ const RATE_HZ: f64 = 1000.0;
 fn setup(arms: usize) -> RecorderSetup {
     let model = rst_testkit::k1607();
     let arms = (0..arms)
-        .map(|i| ArmSetup {
+        .map(|i| PlacedArm {
             id: format!("arm{i}"),
             model: model.clone(),
             world_from_base: nalgebra::Isometry3::translation(0.0, 0.8 * i as f64, 0.0),

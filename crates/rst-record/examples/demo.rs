@@ -9,7 +9,7 @@
 use nalgebra::{Isometry3, Translation3, UnitQuaternion};
 use rst_core::{ArmCycle, Tick};
 use rst_record::testing::SineMotion;
-use rst_record::{ArmSetup, McapRecorder, RecorderOptions, RecorderSetup};
+use rst_record::{McapRecorder, PlacedArm, RecorderOptions, RecorderSetup};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut out = "runs/demo.mcap".to_string();
@@ -34,8 +34,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     let model = rst_testkit::k1607();
     let ids = ["arm1", "arm2", "arm3", "arm4"];
-    let setup_arms: Vec<ArmSetup> = (0..arms.min(ids.len()))
-        .map(|i| ArmSetup {
+    let setup_arms: Vec<PlacedArm> = (0..arms.min(ids.len()))
+        .map(|i| PlacedArm {
             id: ids[i].to_string(),
             model: model.clone(),
             world_from_base: Isometry3::from_parts(

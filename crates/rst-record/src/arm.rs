@@ -8,7 +8,7 @@ use crate::msg::{
     ResolverMsg, Rpy, Time,
 };
 use crate::writer::Out;
-use crate::{ArmSetup, RecordError};
+use crate::{PlacedArm, RecordError};
 use nalgebra::{Isometry3, UnitQuaternion, Vector3, Vector6};
 use rst_core::{ArmCycle, CommandStatus, JointFlags};
 use rst_kinematics::{pose_error, ArmModel, Kinematics};
@@ -47,7 +47,7 @@ pub(crate) struct ArmState {
 impl ArmState {
     /// The state of arm `a` before its first cycle, writing on the given channels.
     pub fn new(
-        a: &ArmSetup,
+        a: &PlacedArm,
         ch_joint_state: u16,
         ch_por: u16,
         ch_resolver: u16,

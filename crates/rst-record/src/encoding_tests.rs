@@ -10,7 +10,7 @@
 
 use crate::read::{read_messages, read_schemas};
 use crate::testing::SineMotion;
-use crate::{ArmSetup, Encoding, McapRecorder, RecorderOptions, RecorderSetup};
+use crate::{Encoding, McapRecorder, PlacedArm, RecorderOptions, RecorderSetup};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion};
 use rst_core::{ArmCycle, CommandStatus, JointFlags, Reasons, TaskMask, Tick};
 use std::io::Cursor;
@@ -20,7 +20,7 @@ const RATE_HZ: f64 = 50.0;
 fn setup(arms: usize) -> RecorderSetup {
     let model = rst_testkit::k1607();
     let arms = (0..arms)
-        .map(|i| ArmSetup {
+        .map(|i| PlacedArm {
             id: ["left", "right_2", "third-arm"][i].to_string(),
             model: model.clone(),
             world_from_base: Isometry3::from_parts(

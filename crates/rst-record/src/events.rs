@@ -141,7 +141,9 @@ impl EventLog {
 }
 
 /// The plant flags of a joint resting on either stop.
-pub(crate) const STOP_BITS: u8 = JointFlags::AT_LOW_STOP.union(JointFlags::AT_HIGH_STOP).bits();
+pub(crate) const STOP_BITS: u8 = JointFlags::AT_LOW_STOP
+    .union(JointFlags::AT_HIGH_STOP)
+    .bits();
 
 fn side(f: JointFlags) -> &'static str {
     if f.contains(JointFlags::AT_LOW_STOP) {

@@ -28,4 +28,6 @@ pub use metadata::{metadata_names, PROFILE};
 pub use read::{read_messages, topic_counts, RecordedMessage};
 pub use recorder::{Finished, McapRecorder, RecordReport, SimTime, TopicId};
 pub use recover::{recover, recover_file, RecoverReport};
-pub use setup::{ArmSetup, Compression, Encoding, RecorderOptions, RecorderSetup};
+/// The arms of a [`RecorderSetup`] (rst-kinematics' type, re-exported for convenience).
+pub use rst_kinematics::PlacedArm;
+pub use setup::{Compression, Encoding, RecorderOptions, RecorderSetup};

@@ -1,20 +1,7 @@
 //! What the recorder is told about a run before its first cycle.
 
 use crate::RecordError;
-use nalgebra::Isometry3;
-use rst_kinematics::ArmModel;
-
-/// One arm of the run, as the recorder needs it to compute `/tf`, the POR pose and twist.
-#[derive(Clone, Debug)]
-pub struct ArmSetup {
-    /// Arm id, unique in the run; prefixes its topics and frames (`/left/por`, `left/link3`).
-    /// Letters, digits, `_` and `-` only.
-    pub id: String,
-    /// The arm's model (with the scenario's POR offset already applied).
-    pub model: ArmModel,
-    /// Pose of the arm's `base` frame in `world` \[m\].
-    pub world_from_base: Isometry3<f64>,
-}
+use rst_kinematics::PlacedArm;
 
 /// Everything about the run that goes into the file once, at the start, as MCAP metadata.
 #[derive(Clone, Debug)]
@@ -23,7 +10,7 @@ pub struct RecorderSetup {
     pub name: String,
     /// The arms, in the order `record` receives their cycles. Arm 0 is the reference of
     /// `/coordination/error`.
-    pub arms: Vec<ArmSetup>,
+    pub arms: Vec<PlacedArm>,
     /// Path of the scenario file as given (for the record only).
     pub scenario_file: String,
     /// The scenario file's text, verbatim.
@@ -121,7 +108,7 @@ impl Default for RecorderOptions {
 
 impl RecorderSetup {
     /// A setup with empty scenario text and parameters, seed 0, for tools and tests.
-    pub fn new(name: impl Into<String>, rate_hz: f64, arms: Vec<ArmSetup>) -> Self {
+    pub fn new(name: impl Into<String>, rate_hz: f64, arms: Vec<PlacedArm>) -> Self {
         Self {
             name: name.into(),
             arms,

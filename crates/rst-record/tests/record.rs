@@ -14,7 +14,7 @@ use rst_record::read::{
     read_attachments, read_metadata, read_schemas, run_summary, summary_counts, topic_messages,
 };
 use rst_record::{
-    read_messages, topic_counts, ArmSetup, McapRecorder, RecordError, RecorderOptions,
+    read_messages, topic_counts, McapRecorder, PlacedArm, RecordError, RecorderOptions,
     RecorderSetup,
 };
 use serde_json::Value;
@@ -422,12 +422,12 @@ fn actual_por_velocity_is_the_time_derivative_of_the_pose() {
 fn coordination_run(second_base: Isometry3<f64>) -> Vec<Value> {
     let model = rst_testkit::k1607();
     let arms = vec![
-        ArmSetup {
+        PlacedArm {
             id: "a".into(),
             model: model.clone(),
             world_from_base: Isometry3::identity(),
         },
-        ArmSetup {
+        PlacedArm {
             id: "b".into(),
             model: model.clone(),
             world_from_base: second_base,

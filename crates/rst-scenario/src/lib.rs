@@ -12,7 +12,7 @@ use nalgebra::{Isometry3, Translation3, Vector3};
 use rst_core::source::{self, SourceError};
 use rst_core::JointVec;
 use rst_exec::OverrunPolicy;
-use rst_kinematics::{from_rpy, ArmModel};
+use rst_kinematics::{from_rpy, ArmModel, PlacedArm};
 use rst_record::{Compression, Encoding};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -158,14 +158,11 @@ pub struct ScenarioFile {
 /// One arm of a loaded scenario, SI.
 #[derive(Clone, Debug)]
 pub struct ArmSetup {
-    /// Arm id.
-    pub id: String,
+    /// Its id, the model (with the scenario's POR override applied) and the pose of its base
+    /// in `world`: what the recorder and the reports are given of it.
+    pub arm: PlacedArm,
     /// Model file as resolved from the scenario.
     pub model_path: PathBuf,
-    /// The model, with the scenario's POR override applied.
-    pub model: ArmModel,
-    /// Pose of the base in `world`.
-    pub world_from_base: Isometry3<f64>,
     /// Initial joint angles \[rad\].
     pub q0: JointVec,
     /// Command source configuration (file form).
@@ -415,10 +412,12 @@ impl Scenario {
             }
             let q0 = JointVec::from_iterator(model.dof(), a.q0_deg.iter().map(|d| d.to_radians()));
             let setup = ArmSetup {
-                id: a.id.clone(),
+                arm: PlacedArm {
+                    id: a.id.clone(),
+                    model,
+                    world_from_base: a.world_from_base.to_isometry(),
+                },
                 model_path,
-                model,
-                world_from_base: a.world_from_base.to_isometry(),
                 q0,
                 command: a.command.clone(),
                 resolver: a.resolver.clone(),

@@ -268,10 +268,10 @@ fn goal_in_base(setup: &ArmSetup, field: &str, g: &GoalPose) -> Result<Isometry3
             });
         }
     }
-    let mut kin = Kinematics::new(&setup.model);
-    kin.update_fk(&setup.model, setup.q0.as_slice())
+    let mut kin = Kinematics::new(&setup.arm.model);
+    kin.update_fk(&setup.arm.model, setup.q0.as_slice())
         .map_err(|e| BuildError::Module(ModuleError::Other(Box::new(e))))?;
-    Ok(g.in_base(&setup.world_from_base, kin.base_from_por()))
+    Ok(g.in_base(&setup.arm.world_from_base, kin.base_from_por()))
 }
 
 /// The goals of a goal-oriented source in the arm's base frame (one for `GoalOriented`).
@@ -322,13 +322,13 @@ pub fn goals_in_base(setup: &ArmSetup) -> Result<Vec<Isometry3<f64>>, BuildError
 /// controller's model of the arm (the scenario's model), once per cycle, for the arm's command
 /// source and resolver.
 pub fn build_kinematics(setup: &ArmSetup) -> Box<dyn rst_core::StateKinematics> {
-    Box::new(rst_kinematics::KinematicsStage::new(&setup.model))
+    Box::new(rst_kinematics::KinematicsStage::new(&setup.arm.model))
 }
 
 /// Build the command source of an arm; `dir` resolves relative data paths.
 pub fn build_command(setup: &ArmSetup, dir: &Path) -> Result<Box<dyn CommandSource>, BuildError> {
     use rst_command::PoseSpec;
-    let dof = setup.model.dof();
+    let dof = setup.arm.model.dof();
     Ok(match &setup.command {
         CommandConfig::GoalOriented(g) => {
             let goal = goals_in_base(setup)?.remove(0);
@@ -345,7 +345,7 @@ pub fn build_command(setup: &ArmSetup, dir: &Path) -> Result<Box<dyn CommandSour
                 synchronize: m.synchronize,
                 approach_fraction: m.approach_fraction,
             };
-            Box::new(rst_command::GoalOriented::new(&setup.model, &p).map_err(module_error)?)
+            Box::new(rst_command::GoalOriented::new(&setup.arm.model, &p).map_err(module_error)?)
         }
         CommandConfig::Waypoints(g) => {
             let goals = goals_in_base(setup)?;
@@ -362,7 +362,9 @@ pub fn build_command(setup: &ArmSetup, dir: &Path) -> Result<Box<dyn CommandSour
                 synchronize: m.synchronize,
                 approach_fraction: m.approach_fraction,
             };
-            Box::new(rst_command::GoalOriented::waypoints(&setup.model, &p).map_err(module_error)?)
+            Box::new(
+                rst_command::GoalOriented::waypoints(&setup.arm.model, &p).map_err(module_error)?,
+            )
         }
         CommandConfig::Jog(j) => {
             let (a, b, c) = j.omega_deg_s;
@@ -437,7 +439,7 @@ impl ResolverConfig {
 
 /// Build the resolver of an arm.
 pub fn build_resolver(setup: &ArmSetup) -> Result<Box<dyn Resolver>, BuildError> {
-    setup.resolver.build(&setup.model)
+    setup.resolver.build(&setup.arm.model)
 }
 
 // ---------------------------------------------------------------- plants
@@ -539,8 +541,14 @@ pub fn build_plant(
         PlantConfig::Ideal => rst_arm_sim::Params::ideal(),
     };
     Ok(Box::new(
-        rst_arm_sim::ArmSim::new(&setup.model, &params, setup.q0.as_slice(), seed, arm_index)
-            .map_err(module_error)?,
+        rst_arm_sim::ArmSim::new(
+            &setup.arm.model,
+            &params,
+            setup.q0.as_slice(),
+            seed,
+            arm_index,
+        )
+        .map_err(module_error)?,
     ))
 }
 

@@ -78,8 +78,8 @@ fn a_urdf_arm_loads_the_model_it_was_exported_from() {
         &scenario_text(&panda_ron().display().to_string(), ""),
     )
     .expect("loads");
-    let a = &from_ron.arms[0].model;
-    let b = &from_urdf.arms[0].model;
+    let a = &from_ron.arms[0].arm.model;
+    let b = &from_urdf.arms[0].arm.model;
     assert_eq!(from_urdf.arms[0].model_path, dir.path().join("panda.urdf"));
     assert_eq!(b.dof(), a.dof());
     for (ja, jb) in a.joints().iter().zip(b.joints()) {

@@ -72,7 +72,7 @@ fn run_at(resolver: &str, factor: u32) -> Path {
         .unwrap();
     assert_eq!(report.ticks_run, ticks);
     let arm = &scenario.arms[0];
-    let mut kin = Kinematics::new(&arm.model);
+    let mut kin = Kinematics::new(&arm.arm.model);
     let mut path = Path {
         por: Vec::new(),
         q: Vec::new(),
@@ -81,8 +81,8 @@ fn run_at(resolver: &str, factor: u32) -> Path {
     for (tick, cycles) in &sink.cycles {
         let c = &cycles[0];
         let q = c.actual.q.as_slice();
-        kin.update_fk(&arm.model, q).unwrap();
-        path.por.push(arm.world_from_base * kin.base_from_por());
+        kin.update_fk(&arm.arm.model, q).unwrap();
+        path.por.push(arm.arm.world_from_base * kin.base_from_por());
         path.q.push(q.to_vec());
         if path.arrived_at.is_none() && c.command.status == rst_core::CommandStatus::Arrived {
             path.arrived_at = Some(tick.index);

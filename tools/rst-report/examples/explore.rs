@@ -104,7 +104,7 @@ fn main() -> anyhow::Result<()> {
             .iter()
             .map(|f| rst_report::data::RunData::read(&f.mcap, &["arm1".to_string()]))
             .collect::<anyhow::Result<_>>()?;
-        let model = &done[0].scenario.arms[0].model;
+        let model = &done[0].scenario.arms[0].arm.model;
         let arms: Vec<_> = data.iter().map(|d| &d.arms[0]).collect();
         let mut margin = f64::INFINITY;
         for a in &arms {

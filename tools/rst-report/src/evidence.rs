@@ -21,7 +21,7 @@ impl Evidence {
         let mut runs = BTreeMap::new();
         let mut data = BTreeMap::new();
         for f in finished {
-            let ids: Vec<String> = f.scenario.arms.iter().map(|a| a.id.clone()).collect();
+            let ids: Vec<String> = f.scenario.arms.iter().map(|a| a.arm.id.clone()).collect();
             data.insert(f.spec.name.clone(), RunData::read(&f.mcap, &ids)?);
             runs.insert(f.spec.name.clone(), f);
         }
@@ -53,6 +53,7 @@ impl Evidence {
             .arms
             .first()
             .ok_or_else(|| anyhow!("run `{name}` has no arm"))?
+            .arm
             .model)
     }
 }

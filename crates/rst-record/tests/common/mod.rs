@@ -6,7 +6,7 @@
 use nalgebra::{Isometry3, Translation3, UnitQuaternion};
 use rst_core::{ArmCycle, Tick};
 use rst_record::testing::{SharedWriter, SineMotion};
-use rst_record::{ArmSetup, McapRecorder, RecorderOptions, RecorderSetup};
+use rst_record::{McapRecorder, PlacedArm, RecorderOptions, RecorderSetup};
 use std::io::Cursor;
 
 pub const RATE_HZ: f64 = 12.5;
@@ -21,7 +21,7 @@ pub fn base(y: f64, yaw: f64) -> Isometry3<f64> {
 pub fn setup(arms: usize, rate_hz: f64) -> RecorderSetup {
     let model = rst_testkit::k1607();
     let arms = (0..arms)
-        .map(|i| ArmSetup {
+        .map(|i| PlacedArm {
             id: ["left", "right", "third"][i].to_string(),
             model: model.clone(),
             world_from_base: base(0.6 - 1.2 * i as f64, 0.1 * i as f64),

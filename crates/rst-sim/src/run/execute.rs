@@ -152,8 +152,13 @@ pub fn build_arms_with(
         .iter()
         .enumerate()
         .map(|(i, a)| {
-            let ctx =
-                |role: &str| format!("{}: arm `{}`: building the {role}", s.path.display(), a.id);
+            let ctx = |role: &str| {
+                format!(
+                    "{}: arm `{}`: building the {role}",
+                    s.path.display(),
+                    a.arm.id
+                )
+            };
             let source = modules::build_command(a, &dir)
                 .map_err(anyhow::Error::new)
                 .with_context(|| ctx("command source"))?;
@@ -168,8 +173,8 @@ pub fn build_arms_with(
                 .map_err(anyhow::Error::new)
                 .with_context(|| ctx("plant"))?;
             Ok(ArmModules::new(
-                a.id.clone(),
-                a.model.dof(),
+                a.arm.id.clone(),
+                a.arm.model.dof(),
                 modules::build_kinematics(a),
                 source,
                 resolver,

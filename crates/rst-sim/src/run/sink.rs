@@ -108,12 +108,12 @@ impl RunSink {
             .arms
             .iter()
             .map(|a| ArmStats {
-                model: a.model.clone(),
-                world_from_base: a.world_from_base,
-                kin: Kinematics::new(&a.model),
+                model: a.arm.model.clone(),
+                world_from_base: a.arm.world_from_base,
+                kin: Kinematics::new(&a.arm.model),
                 prev_q: a.q0.as_slice().to_vec(),
-                travel: vec![0.0; a.model.dof()],
-                hit_stop: vec![0; a.model.dof()],
+                travel: vec![0.0; a.arm.model.dof()],
+                hit_stop: vec![0; a.arm.model.dof()],
                 at_stop_cycles: 0,
                 plant_rate_limited_cycles: 0,
                 resolver_rate_scaled_cycles: 0,
@@ -363,15 +363,7 @@ pub(crate) fn record_error_text(e: &RecordError) -> String {
 pub fn recorder_setup(scenario: &Scenario) -> RecorderSetup {
     RecorderSetup {
         name: scenario.file.name.clone(),
-        arms: scenario
-            .arms
-            .iter()
-            .map(|a| rst_record::ArmSetup {
-                id: a.id.clone(),
-                model: a.model.clone(),
-                world_from_base: a.world_from_base,
-            })
-            .collect(),
+        arms: scenario.arms.iter().map(|a| a.arm.clone()).collect(),
         scenario_file: scenario.path.display().to_string(),
         scenario_text: scenario.text.clone(),
         parameters_si: parameters_si(scenario),
@@ -422,9 +414,9 @@ fn parameters_si(s: &Scenario) -> String {
         .arms
         .iter()
         .map(|a| {
-            let t = a.world_from_base.translation.vector;
-            let r = a.world_from_base.rotation;
-            let por = a.model.por_offset_m();
+            let t = a.arm.world_from_base.translation.vector;
+            let r = a.arm.world_from_base.rotation;
+            let por = a.arm.model.por_offset_m();
             let goals = modules::goals_in_base(a)
                 .unwrap_or_default()
                 .iter()
@@ -434,9 +426,9 @@ fn parameters_si(s: &Scenario) -> String {
                 })
                 .collect();
             Arm {
-                id: &a.id,
+                id: &a.arm.id,
                 model: a.model_path.display().to_string(),
-                dof: a.model.dof(),
+                dof: a.arm.model.dof(),
                 world_from_base_xyz_m: [t.x, t.y, t.z],
                 world_from_base_quat_wxyz: [r.w, r.i, r.j, r.k],
                 por_offset_m: [por.x, por.y, por.z],
