@@ -1,12 +1,14 @@
-//! rst beside the `k` crate, in one process, on the same chains and poses: forward kinematics,
-//! the 6 x n POR Jacobian and Whitney's weighted least-norm solve (a 6 x 6 Cholesky), the work
-//! of the issue's reference figures. Before timing, every pose is checked to give the same POR
-//! pose, Jacobian and joint rates on both sides (asserted).
+//! rst's control cycle timed on the chains and poses of the reference figures, and, when built
+//! by `crates/rst-bench/compare-k` (cfg `rst_compare_k`), beside the `k` crate in the same
+//! process: forward kinematics, the 6 x n POR Jacobian and Whitney's weighted least-norm solve
+//! (a 6 x 6 factorisation). Before timing, every pose is checked: rst's rates meet the task
+//! (`J qd = x_dot`), and with `k`, both sides give the same POR pose, Jacobian and joint rates
+//! (asserted).
 //!
 //! Ids (criterion group `compare_k`):
 //! - `compare_k/rst/<arm>`: [`rst_bench::WeightedCycle`] (rst-kinematics + the resolver's
 //!   `Chol6`);
-//! - `compare_k/k/<arm>`: the same with `k` 0.32 (`benches/support/k_side.rs`);
+//! - `compare_k/k/<arm>`: the same with `k` 0.32 (`benches/support/k_side.rs`; compare-k only);
 //! - `compare_k/rst_whitney/<arm>`: everything one arm's resolution does per cycle, from joint
 //!   angles to joint rates: the kinematics stage (`rst_kinematics::KinematicsStage`, FK +
 //!   Jacobian of the sensed state), then the whole `Resolver::step` of rst-resolve's Whitney
@@ -15,21 +17,28 @@
 //!
 //! for `<arm>` in k1607, chain7, chain14, chain30, chain100. At the end the bench prints a table
 //! of the medians of this run (read back from criterion's `new/estimates.json`), the ratio
-//! k / rst, the issue's reference figures, and how the cost grows with the joint count: the
-//! exponent of `t = c n^p` fitted over the chains (and over n = 30, 100 alone), and the line
-//! `t = a + b n`.
+//! k / rst, and how the cost grows with the joint count: the exponent of `t = c n^p` fitted
+//! over the chains (and over n = 30, 100 alone), and the line `t = a + b n`. With
+//! `RST_ANCHORS=<file>`, the stdout of `../shared/tools/anchors/run.sh` taken in the same
+//! session (lines `lib op n median_ns`), it adds Pinocchio's `wln` (FK + Jacobian + weighted
+//! solve) and the ratios rst / Pinocchio (`arm7`, the anchors' 7-joint arm, stands beside the
+//! K-1607).
 //!
-//! Run: `cargo bench -p rst-bench --bench compare_k` (docs/performance.md; add
-//! `-- --warm-up-time 1 --measurement-time 3` for a shorter run).
+//! Run: `taskset -c 1 cargo bench -p rst-bench --bench compare_k` (docs/performance.md; add
+//! `-- --warm-up-time 1 --measurement-time 3` for a shorter run); with `k`:
+//! `taskset -c 1 cargo bench --manifest-path crates/rst-bench/compare-k/Cargo.toml`.
 
 // Bench code: failures are bugs of the bench setup.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+#[cfg(rst_compare_k)]
+#[path = "support/k_bench.rs"]
+mod k_bench;
+#[cfg(rst_compare_k)]
 #[path = "support/k_side.rs"]
 mod k_side;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
-use k_side::{differences, k_cycle, KArm};
 use rst_bench::WeightedCycle;
 use rst_core::{JointCommand, JointState, TaskCommand, Tick};
 use rst_kinematics::{ArmModel, JacobianSvd, Kinematics, RANK_RTOL};
@@ -44,13 +53,6 @@ const POSES: usize = 64;
 /// Only poses with a Jacobian condition number below this are used (far from singular, so the
 /// solves of both sides agree to rounding).
 const MAX_CONDITION: f64 = 1e3;
-
-/// The issue's reference medians on this machine [us]: (arm, Pinocchio, k, KDL + LLT, KDL wdls).
-const REFERENCE_US: [(&str, f64, f64, f64, f64); 3] = [
-    ("chain7", 0.68, 0.89, 2.2, 6.3),
-    ("chain30", 2.4, 3.4, 18.6, 46.0),
-    ("chain100", 8.5, 12.4, 144.0, 654.0),
-];
 
 /// Poses of `arm` away from singularities.
 fn regular_poses(arm: &ArmModel) -> Vec<Vec<f64>> {
@@ -79,39 +81,22 @@ fn compare(c: &mut Criterion) {
         let poses = regular_poses(&arm);
         let inv_w = rst_bench::inv_weights(arm.dof());
         let xdot = rst_bench::xdot();
-        let karm = KArm::new(&arm);
         let mut ours = WeightedCycle::new(&arm);
 
-        // The same numbers on both sides, at every pose that is timed.
-        let mut worst = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+        // rst's rates meet the task at every pose that is timed.
+        let mut worst_residual = 0.0f64;
         for q in &poses {
-            let d = differences(&mut ours, &karm, &arm, q, &inv_w, &xdot)
-                .expect("a regular pose solves on both sides");
-            worst = (
-                worst.0.max(d.0),
-                worst.1.max(d.1),
-                worst.2.max(d.2),
-                worst.3.max(d.3),
-            );
+            ours.run(&arm, q, &inv_w, &xdot)
+                .expect("a regular pose solves");
+            let r = (ours.kinematics().jacobian() * ours.qd() - xdot).norm() / xdot.norm();
+            worst_residual = worst_residual.max(r);
         }
-        println!(
-            "{name}: rst and k agree over {} poses: POR position {:.1e} m, rotation {:.1e}, \
-             Jacobian {:.1e}, joint rates {:.1e} (relative)",
-            poses.len(),
-            worst.0,
-            worst.1,
-            worst.2,
-            worst.3
-        );
         assert!(
-            worst.0 <= 1e-12 && worst.1 <= 1e-12 && worst.2 <= 1e-12,
-            "{name}: {worst:?}"
+            worst_residual <= 1e-9,
+            "{name}: relative residual {worst_residual:e}"
         );
-        assert!(
-            worst.3 <= 1e-9,
-            "{name}: joint rates differ by {:e}",
-            worst.3
-        );
+        #[cfg(rst_compare_k)]
+        let karm = k_bench::agree(&mut ours, name, &arm, &poses, &inv_w, &xdot);
 
         let mut k = 0;
         group.bench_function(BenchmarkId::new("rst", name), |b| {
@@ -122,16 +107,8 @@ fn compare(c: &mut Criterion) {
                 black_box(ours.qd()[0])
             })
         });
-        let k_inv_w = k::nalgebra::DVector::from_column_slice(&inv_w);
-        let k_xdot = k::nalgebra::Vector6::from_column_slice(xdot.as_slice());
-        group.bench_function(BenchmarkId::new("k", name), |b| {
-            b.iter(|| {
-                k = (k + 1) % poses.len();
-                let (_, qd) =
-                    k_cycle(&karm, black_box(&poses[k]), &k_inv_w, &k_xdot).expect("regular pose");
-                black_box(qd[0])
-            })
-        });
+        #[cfg(rst_compare_k)]
+        k_bench::bench(&mut group, name, &karm, &poses, &inv_w, &xdot, &mut k);
 
         let mut whitney = Whitney::new(&arm, &Params::default()).expect("default parameters");
         let states: Vec<JointState> = poses
@@ -195,42 +172,70 @@ fn median_ns(dir: &std::path::Path, function: &str, arm: &str, since: SystemTime
     v["median"]["point_estimate"].as_f64()
 }
 
+/// Pinocchio's `wln` median [ns] per anchors arm (`arm7`, `7`, `14`, ...) from the file named
+/// by `RST_ANCHORS` (stdout of `../shared/tools/anchors/run.sh`: `lib op n median_ns`).
+fn anchors() -> Vec<(String, f64)> {
+    let Some(path) = std::env::var_os("RST_ANCHORS") else {
+        return Vec::new();
+    };
+    let text = std::fs::read_to_string(&path)
+        .unwrap_or_else(|e| panic!("RST_ANCHORS={}: {e}", PathBuf::from(&path).display()));
+    text.lines()
+        .filter_map(|l| {
+            let f: Vec<&str> = l.split_whitespace().collect();
+            match f.as_slice() {
+                ["pin", "wln", n, ns] => Some((n.to_string(), ns.parse().ok()?)),
+                _ => None,
+            }
+        })
+        .collect()
+}
+
+/// The anchors' arm that stands beside ours: `arm7` for the K-1607, `n` for `chain<n>`.
+fn anchor_name(arm: &str) -> &str {
+    if arm == "k1607" {
+        "arm7"
+    } else {
+        arm.trim_start_matches("chain")
+    }
+}
+
 fn report(since: SystemTime) {
     let Some(dir) = criterion_dir() else {
         println!("compare_k: criterion's output directory not found; no summary table");
         return;
     };
+    let pin = anchors();
     let us = |v: Option<f64>| v.map_or("-".to_string(), |ns| format!("{:.3}", ns * 1e-3));
+    let ratio = |a: Option<f64>, b: Option<f64>| match (a, b) {
+        (Some(a), Some(b)) => format!("{:.2}", a / b),
+        _ => "-".to_string(),
+    };
     println!();
     println!("compare_k, medians of this run [us] (load {})", loadavg());
     println!(
-        "{:<9} {:>8} {:>8} {:>7} {:>12} | reference: {:>9} {:>6} {:>9} {:>9}",
-        "arm", "rst", "k", "k/rst", "rst_whitney", "Pinocchio", "k", "KDL+LLT", "KDL wdls"
+        "{:<9} {:>8} {:>8} {:>7} {:>12} {:>10} {:>8} {:>14}",
+        "arm", "rst", "k", "k/rst", "rst_whitney", "Pinocchio", "rst/pin", "whitney/pin"
     );
     let mut fits: Vec<(&str, Vec<(f64, f64)>)> = vec![("rst", vec![]), ("k", vec![])];
     for (name, arm) in rst_bench::arms() {
         let ours = median_ns(&dir, "rst", name, since);
         let theirs = median_ns(&dir, "k", name, since);
         let whitney = median_ns(&dir, "rst_whitney", name, since);
-        let ratio = match (ours, theirs) {
-            (Some(a), Some(b)) => format!("{:.2}", b / a),
-            _ => "-".to_string(),
-        };
-        let reference = REFERENCE_US.iter().find(|r| r.0 == name);
-        let r = |f: fn(&(&str, f64, f64, f64, f64)) -> f64| {
-            reference.map_or("-".to_string(), |x| format!("{}", f(x)))
-        };
+        let p = pin
+            .iter()
+            .find(|(n, _)| n == anchor_name(name))
+            .map(|(_, ns)| *ns);
         println!(
-            "{:<9} {:>8} {:>8} {:>7} {:>12} | {:>20} {:>6} {:>9} {:>9}",
+            "{:<9} {:>8} {:>8} {:>7} {:>12} {:>10} {:>8} {:>14}",
             name,
             us(ours),
             us(theirs),
-            ratio,
+            ratio(theirs, ours),
             us(whitney),
-            r(|x| x.1),
-            r(|x| x.2),
-            r(|x| x.3),
-            r(|x| x.4)
+            us(p),
+            ratio(ours, p),
+            ratio(whitney, p)
         );
         if name.starts_with("chain") {
             let n = arm.dof() as f64;
@@ -240,6 +245,9 @@ fn report(since: SystemTime) {
                 }
             }
         }
+    }
+    if pin.is_empty() {
+        println!("(no Pinocchio column: set RST_ANCHORS to the anchors' stdout of this session)");
     }
     for (side, points) in &fits {
         let ns: Vec<f64> = points.iter().map(|x| x.0).collect();
