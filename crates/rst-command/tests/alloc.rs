@@ -3,7 +3,7 @@
 // Test helpers outside `#[test]` functions: a failed unwrap is a failed test.
 #![allow(clippy::unwrap_used)]
 
-mod common;
+use crate::common;
 
 use nalgebra::Vector3;
 use rst_command::{

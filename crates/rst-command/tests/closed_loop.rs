@@ -5,7 +5,7 @@
 // Test helpers outside `#[test]` functions: a failed unwrap is a failed test.
 #![allow(clippy::unwrap_used)]
 
-mod common;
+use crate::common;
 
 use common::*;
 use nalgebra::{Isometry3, UnitQuaternion, Vector3};

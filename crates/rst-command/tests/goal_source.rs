@@ -4,7 +4,7 @@
 // Test helpers outside `#[test]` functions: a failed unwrap is a failed test.
 #![allow(clippy::unwrap_used)]
 
-mod common;
+use crate::common;
 
 use approx::assert_relative_eq;
 use common::*;

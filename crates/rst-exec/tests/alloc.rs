@@ -5,7 +5,7 @@
 //! unpredictable moments), and in real-time pacing.
 #![allow(clippy::unwrap_used)] // test helpers outside #[test] fns
 
-mod common;
+use crate::common;
 
 use common::*;
 use rst_exec::{

@@ -2,7 +2,7 @@
 //! conditions, lifecycle, determinism (repeated runs, random sleeps, both drivers).
 #![allow(clippy::unwrap_used)] // test helpers outside #[test] fns
 
-mod common;
+use crate::common;
 
 use common::*;
 use rst_core::{CommandStatus, Tick};

@@ -4,7 +4,7 @@
 //! that says what happened, stop every started module, and return the right error.
 #![allow(clippy::unwrap_used, clippy::needless_range_loop)] // test helpers outside #[test] fns
 
-mod common;
+use crate::common;
 
 use common::*;
 use rst_exec::{

@@ -2,7 +2,7 @@
 //! error naming the nodes and ports (a snapshot each), and a graph whose node reads two arms'
 //! states (a coordinator commanding both arms) runs deterministically in both drivers.
 
-mod common;
+use crate::common;
 
 use common::*;
 use rst_core::{Message, ModuleError, PlantOutput, PoseJacobian, TaskCommand, Tick};

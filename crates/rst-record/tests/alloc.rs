@@ -5,7 +5,7 @@
 // helpers of the tests below, outside #[test] functions
 #![allow(clippy::unwrap_used)]
 
-mod common;
+use crate::common;
 
 use rst_core::Tick;
 use rst_record::{McapRecorder, RecorderOptions};

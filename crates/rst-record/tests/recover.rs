@@ -3,7 +3,7 @@
 // helpers of the tests below, outside #[test] functions
 #![allow(clippy::unwrap_used)]
 
-mod common;
+use crate::common;
 
 use common::{record, setup, RATE_HZ};
 use rst_core::Tick;

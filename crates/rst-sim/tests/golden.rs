@@ -16,7 +16,7 @@
 // Test code (clippy's allow-unwrap-in-tests covers only #[test] functions).
 #![allow(clippy::unwrap_used)]
 
-mod run_support;
+use crate::run_support;
 
 use run_support::*;
 use std::collections::BTreeMap;

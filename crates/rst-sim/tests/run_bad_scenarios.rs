@@ -8,7 +8,7 @@
 // The helpers below are test code too (clippy's allow-unwrap-in-tests covers only #[test] fns).
 #![allow(clippy::unwrap_used)]
 
-mod run_support;
+use crate::run_support;
 
 use std::path::Path;
 use std::process::Command;

@@ -15,7 +15,7 @@ use rst_urdf::{
 };
 use std::path::PathBuf;
 
-mod oracle;
+use crate::oracle;
 use oracle::urdf_fk;
 
 fn fixture(name: &str) -> PathBuf {

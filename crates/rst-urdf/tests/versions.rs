@@ -5,7 +5,7 @@
 use rst_kinematics::pose_error;
 use rst_urdf::{import_urdf_str, UrdfError, UrdfOptions, CONTINUOUS_STOPS_DEG};
 
-mod oracle;
+use crate::oracle;
 use oracle::urdf_fk;
 
 /// A two-joint arm `base -> l1 -> l2 (-> tool)`: `robot_attrs` go on `<robot>`, `limit1` is

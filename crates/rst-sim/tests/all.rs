@@ -1,0 +1,15 @@
+//! The integration tests of rst-sim, one module per file, built as one test binary
+//! (one link of the crate graph instead of one per file: `docs/performance.md`, "Build time").
+//! Run one file's tests with `cargo test -p rst-sim --test all <file>::`.
+
+mod run_support;
+
+mod bundled_arms;
+mod cli;
+mod cycle_counts;
+mod golden;
+mod inspect_twist;
+mod run_bad_scenarios;
+mod run_failures;
+mod run_formulations;
+mod run_recording;
