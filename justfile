@@ -29,6 +29,12 @@ scenarios:
 bench:
     cargo bench --workspace --all-features
 
+# rst beside the `k` crate: the agreement test and compare_k with k's side (a package outside
+# the workspace, so that no workspace build compiles k)
+compare-k:
+    cargo test --manifest-path crates/rst-bench/compare-k/Cargo.toml --target-dir target
+    cargo bench --manifest-path crates/rst-bench/compare-k/Cargo.toml --target-dir target
+
 # what CI runs
 ci:
     bash .ci/run
