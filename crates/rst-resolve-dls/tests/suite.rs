@@ -3,9 +3,9 @@
 
 #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
 
-use nalgebra::{DMatrix, DVector, Vector6};
+use nalgebra::{DMatrix, Vector6};
 use proptest::prelude::*;
-use rst_core::{JointCommand, JointState, Resolver, TaskCommand, TaskMask, Tick};
+use rst_core::{JointCommand, Resolver, TaskCommand, TaskMask};
 use rst_kinematics::{jacobian, ArmModel};
 use rst_resolve_dls::{Dls, Params};
 use rst_testkit::resolver_suite::{self as suite, SuiteOptions};
@@ -51,21 +51,11 @@ fn hundred_thousand_poses_stay_finite_pseudoinverse() {
 fn resolve(params: &Params, q: &[f64], t: Vector6<f64>) -> JointCommand {
     let arm = k1607();
     let mut r = Dls::new(&arm, params).unwrap();
-    let mut out = JointCommand::zeros(7);
     let cmd = TaskCommand {
         twist_por_in_base: t,
         ..TaskCommand::default()
     };
-    rst_testkit::ResolverDriver::new(&arm)
-        .step(
-            &mut r,
-            &Tick::new(0, 0.08),
-            &cmd,
-            &JointState::at_rest(DVector::from_column_slice(q)),
-            &mut out,
-        )
-        .unwrap();
-    out
+    rst_testkit::step_at_rest(&mut r, &arm, &cmd, q)
 }
 
 proptest! {

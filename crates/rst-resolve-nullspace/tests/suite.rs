@@ -68,22 +68,12 @@ fn hundred_thousand_poses_stay_finite() {
 fn resolve(params: &Params, q: &[f64], t: Vector6<f64>, mask: TaskMask) -> JointCommand {
     let arm = k1607();
     let mut r = Nullspace::new(&arm, params).unwrap();
-    let mut out = JointCommand::zeros(7);
     let cmd = TaskCommand {
         twist_por_in_base: t,
         mask,
         ..TaskCommand::default()
     };
-    rst_testkit::ResolverDriver::new(&arm)
-        .step(
-            &mut r,
-            &Tick::new(0, 0.08),
-            &cmd,
-            &JointState::at_rest(DVector::from_column_slice(q)),
-            &mut out,
-        )
-        .unwrap();
-    out
+    rst_testkit::step_at_rest(&mut r, &arm, &cmd, q)
 }
 
 fn undamped() -> Params {
@@ -164,8 +154,9 @@ fn self_motion_centers_the_arm_without_moving_the_por() {
     let dt = 0.01;
     let mut h_prev = h0;
     let mut qd_first = 0.0;
+    let mut driver = rst_testkit::ResolverDriver::new(&arm);
     for k in 0..3000 {
-        rst_testkit::ResolverDriver::new(&arm)
+        driver
             .step(
                 &mut r,
                 &Tick::new(k, dt),

@@ -193,7 +193,7 @@ fn invalid_values_are_rejected_naming_the_field() {
 /// normalised to a largest weight of 1, and still meets the task.
 #[test]
 fn inertia_weighting_uses_the_model_inertias() {
-    use rst_core::{JointCommand, JointState, TaskCommand, Tick};
+    use rst_core::TaskCommand;
     let arm = rst_testkit::k1607();
     let inertias: Vec<f64> = arm
         .joints()
@@ -225,11 +225,7 @@ fn inertia_weighting_uses_the_model_inertias() {
         twist_por_in_base: nalgebra::Vector6::new(0.01, 0.02, -0.01, 0.0, 0.01, 0.0),
         ..TaskCommand::default()
     };
-    let mut out = JointCommand::zeros(7);
-    let state = JointState::at_rest(nalgebra::DVector::from_vec(q.clone()));
-    rst_testkit::ResolverDriver::new(&arm)
-        .step(&mut r, &Tick::new(0, 0.08), &cmd, &state, &mut out)
-        .unwrap();
+    let out = rst_testkit::step_at_rest(&mut r, &arm, &cmd, &q);
     for (w, inertia) in out.diagnostics.weights.iter().zip(&inertias) {
         approx::assert_relative_eq!(*w, inertia / max, max_relative = 1e-15);
     }

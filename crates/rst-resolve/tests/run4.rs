@@ -6,8 +6,7 @@
 
 #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
 
-use nalgebra::DVector;
-use rst_core::{JointCommand, JointState, TaskCommand, Tick};
+use rst_core::TaskCommand;
 use rst_resolve::weighting::{percent_deviation, run4_weights};
 use rst_resolve::{Params, Weighting, Whitney};
 use rst_testkit::k1607;
@@ -112,17 +111,7 @@ fn whitney_dynamic_reports_the_run4_weights() {
             ..Params::default()
         };
         let mut r = Whitney::new(&arm, &p).unwrap();
-        let mut out = JointCommand::zeros(7);
-        let state = JointState::at_rest(DVector::from_vec(rad(deg)));
-        rst_testkit::ResolverDriver::new(&arm)
-            .step(
-                &mut r,
-                &Tick::new(0, 0.08),
-                &TaskCommand::default(),
-                &state,
-                &mut out,
-            )
-            .unwrap();
+        let out = rst_testkit::step_at_rest(&mut r, &arm, &TaskCommand::default(), &rad(deg));
         let top = expected.iter().copied().fold(0.0, f64::max);
         for i in 0..7 {
             approx::assert_relative_eq!(

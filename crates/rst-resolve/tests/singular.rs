@@ -36,6 +36,7 @@ fn all_zero_pose_is_damped_and_flagged() {
     let mut r = Whitney::new(&arm, &params).unwrap();
     let state = JointState::at_rest(DVector::zeros(7));
     let mut out = JointCommand::zeros(7);
+    let mut driver = rst_testkit::ResolverDriver::new(&arm);
     for t in [
         Vector6::new(0.1, 0.0, 0.0, 0.0, 0.0, 0.0),
         Vector6::new(0.0, 0.0, 0.1, 0.0, 0.0, 0.0),
@@ -45,7 +46,7 @@ fn all_zero_pose_is_damped_and_flagged() {
             twist_por_in_base: t,
             ..TaskCommand::default()
         };
-        rst_testkit::ResolverDriver::new(&arm)
+        driver
             .step(&mut r, &Tick::new(0, 0.08), &cmd, &state, &mut out)
             .unwrap();
         let d = &out.diagnostics;
@@ -95,13 +96,14 @@ fn damping_grows_continuously_toward_a_singularity() {
     let mut saw_threshold = false;
     // q4 = q6 = -x deg for x from 30 down to 0 in small steps
     let steps = 3000;
+    let mut driver = rst_testkit::ResolverDriver::new(&arm);
     for s in 0..=steps {
         let x = 30.0 * (1.0 - s as f64 / steps as f64);
         let q: Vec<f64> = [10.0, 50.0, 20.0, -x, 15.0, -x, 5.0]
             .iter()
             .map(|d: &f64| d.to_radians())
             .collect();
-        rst_testkit::ResolverDriver::new(&arm)
+        driver
             .step(
                 &mut r,
                 &Tick::new(0, 0.08),

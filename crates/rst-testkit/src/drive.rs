@@ -60,6 +60,28 @@ impl ResolverDriver {
     }
 }
 
+/// One step of `resolver` for `arm` at rest at `q` \[rad\] (tick 0 of a 0.08 s period), through a
+/// fresh [`ResolverDriver`]: the single-cycle check of many resolver tests. Panics if the step
+/// fails (wrong sizes).
+pub fn step_at_rest(
+    resolver: &mut dyn Resolver,
+    arm: &ArmModel,
+    command: &TaskCommand,
+    q: &[f64],
+) -> JointCommand {
+    let mut out = JointCommand::zeros(arm.dof());
+    ResolverDriver::new(arm)
+        .step(
+            resolver,
+            &Tick::new(0, 0.08),
+            command,
+            &JointState::at_rest(DVector::from_column_slice(q)),
+            &mut out,
+        )
+        .expect("a step of the arm's size");
+    out
+}
+
 /// The POR pose and Jacobian of `q` with `arm` (the kinematics stage's output), for a test or
 /// bench that builds a resolver's input by hand.
 pub fn pose_jacobian(arm: &ArmModel, q: &DVector<f64>) -> PoseJacobian {

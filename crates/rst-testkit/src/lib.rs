@@ -6,7 +6,7 @@ pub mod bench;
 mod drive;
 pub mod resolver_suite;
 
-pub use drive::{pose_jacobian, ResolverDriver};
+pub use drive::{pose_jacobian, step_at_rest, ResolverDriver};
 
 use nalgebra::{Matrix6xX, Vector3};
 use proptest::prelude::*;
