@@ -1,5 +1,7 @@
 //! Parameters of the simulated arm (SI) and their resolution against the arm model.
 
+use rst_core::fmt::short;
+use rst_core::limits;
 use rst_core::ModuleError;
 use rst_kinematics::ArmModel;
 use serde::{Deserialize, Serialize};
@@ -59,6 +61,9 @@ pub struct Params {
     #[serde(default)]
     pub dropout_probability: f64,
 }
+
+/// The shortest integration sub-step \[s\]: 1 us.
+pub const MIN_SUBSTEP_S: f64 = 1e-6;
 
 fn default_substep() -> f64 {
     1e-3
@@ -128,38 +133,43 @@ impl Params {
         if let Some(t) = self.time_constant_s {
             non_negative("time_constant_s", t)?;
         }
-        if !(self.substep_s.is_finite() && self.substep_s > 0.0) {
+        // a bound on the work of one cycle: at most a million sub-steps per simulated second
+        if !(self.substep_s.is_finite() && self.substep_s >= MIN_SUBSTEP_S) {
             return Err(invalid(
                 "substep_s",
-                format!("must be finite and > 0, got {}", self.substep_s),
+                format!(
+                    "must be at least {MIN_SUBSTEP_S:e} s, got {}",
+                    short(self.substep_s)
+                ),
             ));
         }
+        let range =
+            |field: &str, check: Result<(), String>| check.map_err(|reason| invalid(field, reason));
         if let Some(n) = self.noise_rad {
+            range("noise_rad", limits::angle_rad(n))?;
             non_negative("noise_rad", n)?;
         }
+        range(
+            "rate_noise_rad_s",
+            limits::angular_speed_rad_s(self.rate_noise_rad_s),
+        )?;
         non_negative("rate_noise_rad_s", self.rate_noise_rad_s)?;
         if let Some(b) = self.bias_rad {
-            if !b.is_finite() {
-                return Err(invalid("bias_rad", format!("must be finite, got {b}")));
-            }
+            range("bias_rad", limits::angle_rad(b))?;
         }
         if let Some(bs) = &self.joint_bias_rad {
             for (i, b) in bs.iter().enumerate() {
-                if !b.is_finite() {
-                    return Err(invalid(
-                        &format!("joint_bias_rad[{i}]"),
-                        format!("must be finite, got {b}"),
-                    ));
-                }
+                range(&format!("joint_bias_rad[{i}]"), limits::angle_rad(*b))?;
             }
         }
         if let Some(q) = self.quantization_rad {
-            if !(q.is_finite() && q > 0.0) {
+            range("quantization_rad", limits::angle_rad(q))?;
+            if q <= 0.0 {
                 return Err(invalid(
                     "quantization_rad",
                     format!(
-                        "quantization step must be finite and > 0, got {q} \
-                         (set `quantize: false` to turn quantization off)"
+                        "quantization step must be > 0 (set `quantize: false` to turn \
+                         quantization off), got {q}"
                     ),
                 ));
             }

@@ -2,8 +2,9 @@
 
 use crate::law::{rotational_command, translational_command};
 use crate::profile::{next_speed, Limits, Phase};
-use crate::spec::{invalid, positive, PoseSpec};
+use crate::spec::{in_range, invalid, positive, PoseSpec};
 use nalgebra::{Isometry3, Vector3};
+use rst_core::limits;
 use rst_core::{
     CommandSource, CommandStatus, JointState, Module, ModuleError, PoseJacobian, TaskCommand,
     TaskMask, Tick, Twist,
@@ -146,6 +147,17 @@ impl Motion {
         positive("omega_lim_rad_s", self.omega_lim_rad_s)?;
         positive("accel_m_s2", self.accel_m_s2)?;
         positive("angular_accel_rad_s2", self.angular_accel_rad_s2)?;
+        in_range("v_lim_m_s", limits::speed_m_s(self.v_lim_m_s))?;
+        in_range(
+            "omega_lim_rad_s",
+            limits::angular_speed_rad_s(self.omega_lim_rad_s),
+        )?;
+        in_range("accel_m_s2", limits::accel_m_s2(self.accel_m_s2))?;
+        in_range(
+            "angular_accel_rad_s2",
+            limits::angular_accel_rad_s2(self.angular_accel_rad_s2),
+        )?;
+        in_range("position_tol_m", limits::length_m(self.position_tol_m))?;
         positive("position_tol_m", self.position_tol_m)?;
         positive("angle_tol_rad", self.angle_tol_rad)?;
         positive("stall_time_s", self.stall_time_s)?;

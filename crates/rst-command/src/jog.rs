@@ -1,6 +1,7 @@
 //! A constant POR twist (jog), forever or for a duration.
 
-use crate::spec::{finite, positive, twist};
+use crate::spec::{in_range, positive, twist};
+use rst_core::limits;
 use rst_core::{
     CommandSource, CommandStatus, JointState, Module, ModuleError, PoseJacobian, TaskCommand,
     TaskMask, Tick, Twist,
@@ -28,11 +29,11 @@ impl Params {
     pub fn validate(&self) -> Result<(), ModuleError> {
         let (a, b, c) = self.v_m_s;
         for (i, v) in [a, b, c].into_iter().enumerate() {
-            finite(&format!("v_m_s[{i}]"), v)?;
+            in_range(&format!("v_m_s[{i}]"), limits::speed_m_s(v))?;
         }
         let (a, b, c) = self.omega_rad_s;
         for (i, v) in [a, b, c].into_iter().enumerate() {
-            finite(&format!("omega_rad_s[{i}]"), v)?;
+            in_range(&format!("omega_rad_s[{i}]"), limits::angular_speed_rad_s(v))?;
         }
         if let Some(d) = self.duration_s {
             positive("duration_s", d)?;

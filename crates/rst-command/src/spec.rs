@@ -38,15 +38,22 @@ impl PoseSpec {
         )
     }
 
-    /// Check that every number is finite; errors name `field.xyz_m[i]` or `field.rpy_rad[i]`.
+    /// Check that every number is in range (`rst_core::limits`: a position within 1 km, an
+    /// angle within ten turns); errors name `field.xyz_m[i]` or `field.rpy_rad[i]`.
     pub fn validate(&self, field: &str) -> Result<(), ModuleError> {
         let (x, y, z) = self.xyz_m;
         for (i, v) in [x, y, z].into_iter().enumerate() {
-            finite(&format!("{field}.xyz_m[{i}]"), v)?;
+            in_range(
+                &format!("{field}.xyz_m[{i}]"),
+                rst_core::limits::length_m(v),
+            )?;
         }
         let (r, p, yaw) = self.rpy_rad;
         for (i, v) in [r, p, yaw].into_iter().enumerate() {
-            finite(&format!("{field}.rpy_rad[{i}]"), v)?;
+            in_range(
+                &format!("{field}.rpy_rad[{i}]"),
+                rst_core::limits::angle_rad(v),
+            )?;
         }
         Ok(())
     }
@@ -60,13 +67,9 @@ pub(crate) fn invalid(field: &str, reason: impl Into<String>) -> ModuleError {
     }
 }
 
-/// The value must be finite.
-pub(crate) fn finite(field: &str, v: f64) -> Result<(), ModuleError> {
-    if v.is_finite() {
-        Ok(())
-    } else {
-        Err(invalid(field, format!("must be a finite number, got {v}")))
-    }
+/// A range check's result (`rst_core::limits`) as the error of `field`.
+pub(crate) fn in_range(field: &str, check: Result<(), String>) -> Result<(), ModuleError> {
+    check.map_err(|reason| invalid(field, reason))
 }
 
 /// The value must be finite and > 0.

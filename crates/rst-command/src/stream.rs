@@ -64,12 +64,13 @@ impl TwistStream {
     /// Read the file of `params.path` for an arm of `dof` joints.
     pub fn new(dof: usize, params: &Params) -> Result<Self, ModuleError> {
         params.validate()?;
-        let text = std::fs::read_to_string(&params.path).map_err(|e| {
-            ModuleError::Other(Box::new(CommandError::Io {
-                file: params.path.clone(),
-                message: e.to_string(),
-            }))
-        })?;
+        let text =
+            rst_core::source::read_text(std::path::Path::new(&params.path)).map_err(|e| {
+                ModuleError::Other(Box::new(CommandError::Io {
+                    file: params.path.clone(),
+                    message: e.kind.to_string(),
+                }))
+            })?;
         Self::from_csv_str(dof, &params.path, &text)
     }
 

@@ -1,6 +1,8 @@
 #![doc = include_str!("../README.md")]
 #![warn(missing_docs)]
 
+pub mod fmt;
+pub mod limits;
 pub mod messages;
 pub mod roles;
 pub mod source;

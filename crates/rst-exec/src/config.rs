@@ -119,7 +119,10 @@ impl ExecConfig {
         if !(duration_s.is_finite() && duration_s > 0.0) {
             return Err(ExecError::Config {
                 field: "duration_s".into(),
-                reason: format!("must be a positive number of seconds, got {duration_s}"),
+                reason: format!(
+                    "must be a positive number of seconds, got {}",
+                    rst_core::fmt::short(duration_s)
+                ),
             });
         }
         let x = duration_s * rate_hz;
@@ -171,13 +174,24 @@ impl ExecConfig {
     }
 }
 
+/// The fastest cycle rate the executive runs \[Hz\]: a period of 1 us. Log times are whole
+/// nanoseconds, so a shorter period would be represented only roughly.
+pub const MAX_RATE_HZ: f64 = 1e6;
+
+/// The slowest cycle rate the executive runs \[Hz\]: a period of 1000 s.
+pub const MIN_RATE_HZ: f64 = 1e-3;
+
 fn check_rate(rate_hz: f64) -> Result<(), ExecError> {
-    if rate_hz.is_finite() && rate_hz > 0.0 && (1.0 / rate_hz).is_finite() {
+    if (MIN_RATE_HZ..=MAX_RATE_HZ).contains(&rate_hz) {
         Ok(())
     } else {
         Err(ExecError::Config {
             field: "rate_hz".into(),
-            reason: format!("must be a positive finite rate in Hz, got {rate_hz}"),
+            reason: format!(
+                "must be a rate from {MIN_RATE_HZ} Hz (a period of 1000 s) to {MAX_RATE_HZ:e} Hz \
+                 (1 us), got {}",
+                rst_core::fmt::short(rate_hz)
+            ),
         })
     }
 }

@@ -20,7 +20,7 @@ pub use arm::{
     ArmModules, CommandNode, KinematicsNode, PlantNode, ResolverNode, JOINT_COMMAND, KINEMATICS,
     STATE, TASK_COMMAND,
 };
-pub use config::{ExecConfig, OverrunPolicy, Pacing, Threads};
+pub use config::{ExecConfig, OverrunPolicy, Pacing, Threads, MAX_RATE_HZ, MIN_RATE_HZ};
 pub use error::{ExecError, SinkError, SinkPhase};
 pub use executive::{Executive, RunOutcome};
 pub use graph::{ArmTap, Graph, GraphBuilder, GraphError, NodeInfo, PortRef};

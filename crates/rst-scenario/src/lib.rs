@@ -9,6 +9,7 @@ pub use error::ScenarioError;
 pub use modules::{CommandConfig, PlantConfig, ResolverConfig};
 
 use nalgebra::{Isometry3, Translation3, Vector3};
+use rst_core::fmt::short;
 use rst_core::source::{self, SourceError};
 use rst_core::JointVec;
 use rst_exec::OverrunPolicy;
@@ -153,6 +154,18 @@ pub struct ScenarioFile {
     /// What `--realtime` does on a missed deadline: `Warn` (default), `Skip` or `Abort`.
     #[serde(default)]
     pub overrun_policy: OverrunPolicy,
+    /// The most control cycles a run may take, `duration_s` times `rate_hz` (default
+    /// [`DEFAULT_MAX_CYCLES`]); raise it for a longer run.
+    #[serde(default = "default_max_cycles")]
+    pub max_cycles: u64,
+}
+
+/// The most control cycles a scenario runs unless its `max_cycles` says otherwise: ten million
+/// (2.8 hours at 1 kHz, 9 days at the paper's 12.5 Hz). A bound on the work a file can ask for.
+pub const DEFAULT_MAX_CYCLES: u64 = 10_000_000;
+
+fn default_max_cycles() -> u64 {
+    DEFAULT_MAX_CYCLES
 }
 
 /// One arm of a loaded scenario, SI.
@@ -216,7 +229,7 @@ fn models_beside(missing: &Path) -> String {
         .filter(|p| p.is_file() && p.extension().is_some_and(|x| x == "ron"))
         // arm models have a top-level `geometry`; scenarios beside them are no alternative
         .filter(|p| {
-            std::fs::read_to_string(p).is_ok_and(|text| source::locate(&text, "geometry").is_some())
+            source::read_text(p).is_ok_and(|text| source::locate(&text, "geometry").is_some())
         })
         .filter_map(|p| p.file_name().map(|n| format!("`{}`", n.to_string_lossy())))
         .collect();
@@ -280,9 +293,9 @@ impl Scenario {
     /// Read, parse and check a scenario file; model files are resolved relative to its folder.
     pub fn load(path: impl AsRef<Path>) -> Result<Self, ScenarioError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Io {
-            file: path.display().to_string(),
-            message: e.to_string(),
+        let text = source::read_text(path).map_err(|e| ScenarioError::Io {
+            file: e.file,
+            message: e.kind.to_string(),
         })?;
         Self::from_str(path, &text)
     }
@@ -290,6 +303,7 @@ impl Scenario {
     /// Parse and check scenario `text`, as if read from `path`.
     pub fn from_str(path: &Path, text: &str) -> Result<Self, ScenarioError> {
         let file_name = path.display().to_string();
+        source::check_nesting(&file_name, text)?;
         let file: ScenarioFile = source::ron_options().from_str(text).map_err(|e| {
             let mut located = source::ron_error(&file_name, &e);
             // RON names an unknown variant by its type (`ResolverConfig`) and an unknown field
@@ -307,10 +321,15 @@ impl Scenario {
         let at = |field: &str, message: String| -> ScenarioError {
             SourceError::at_field(&file_name, text, field, message).into()
         };
-        if !(file.rate_hz.is_finite() && file.rate_hz > 0.0) {
+        if !(rst_exec::MIN_RATE_HZ..=rst_exec::MAX_RATE_HZ).contains(&file.rate_hz) {
             return Err(at(
                 "rate_hz",
-                format!("rate must be a finite number > 0 Hz, got {}", file.rate_hz),
+                format!(
+                    "rate must be from {} Hz (a period of 1000 s) to {} Hz (1 us), got {}",
+                    short(rst_exec::MIN_RATE_HZ),
+                    short(rst_exec::MAX_RATE_HZ),
+                    short(file.rate_hz)
+                ),
             ));
         }
         if !(file.duration_s.is_finite() && file.duration_s > 0.0) {
@@ -318,9 +337,12 @@ impl Scenario {
                 "duration_s",
                 format!(
                     "duration must be a finite number > 0 s, got {}",
-                    file.duration_s
+                    short(file.duration_s)
                 ),
             ));
+        }
+        if let Err(message) = cycles_within(file.rate_hz, file.duration_s, file.max_cycles) {
+            return Err(at("duration_s", message));
         }
         if !(file.record.chunk_ms.is_finite() && file.record.chunk_ms > 0.0) {
             return Err(at(
@@ -348,15 +370,27 @@ impl Scenario {
                 ));
             }
             for (name, v) in a.world_from_base.numbers() {
-                if !v.is_finite() {
-                    return Err(at(
-                        &f(&format!("world_from_base.{name}")),
-                        format!("not a finite number: {v}"),
-                    ));
+                let check = if name.starts_with("xyz_m") {
+                    rst_core::limits::length_m(v)
+                } else {
+                    rst_core::limits::angle_deg(v)
+                };
+                if let Err(m) = check {
+                    return Err(at(&f(&format!("world_from_base.{name}")), m));
                 }
             }
             let model_path = dir.join(&a.model);
-            if !model_path.is_file() {
+            if model_path.is_dir() {
+                return Err(at(
+                    &f("model"),
+                    format!(
+                        "model `{}` is a folder ({}), not a model file",
+                        a.model,
+                        model_path.display()
+                    ),
+                ));
+            }
+            if !model_path.exists() {
                 return Err(at(
                     &f("model"),
                     format!(
@@ -370,11 +404,8 @@ impl Scenario {
             let mut model = load_model(&file_name, text, i, a, &model_path)?;
             if let Some((x, y, z)) = a.por_offset_m {
                 for (k, v) in [x, y, z].iter().enumerate() {
-                    if !v.is_finite() {
-                        return Err(at(
-                            &f(&format!("por_offset_m[{k}]")),
-                            format!("not a finite number: {v}"),
-                        ));
+                    if let Err(m) = rst_core::limits::length_m(*v) {
+                        return Err(at(&f(&format!("por_offset_m[{k}]")), m));
                     }
                 }
                 model = model.with_por_offset(Vector3::new(x, y, z));
@@ -397,14 +428,17 @@ impl Scenario {
                         format!("not a finite number: {v}"),
                     ));
                 }
+                // the plant's own test, on the same radians: a start the loader takes, the plant
+                // takes too
                 let r = v.to_radians();
-                if r < j.low_rad - 1e-12 || r > j.high_rad + 1e-12 {
+                if r < j.low_rad || r > j.high_rad {
                     return Err(at(
                         &f(&format!("q0_deg[{k}]")),
                         format!(
-                            "{v} deg is outside the hardstops [{}, {}] deg of joint `{}`",
-                            j.low_rad.to_degrees(),
-                            j.high_rad.to_degrees(),
+                            "{} deg is outside the hardstops [{}, {}] deg of joint `{}`",
+                            short(*v),
+                            short(j.low_rad.to_degrees()),
+                            short(j.high_rad.to_degrees()),
                             j.name
                         ),
                     ));
@@ -462,6 +496,12 @@ impl Scenario {
         })
     }
 
+    /// The number of control cycles of a run of `duration_s` (the scenario's, or one given
+    /// on the command line), or why it exceeds the scenario's `max_cycles`.
+    pub fn cycles_for(&self, duration_s: f64) -> Result<u64, String> {
+        cycles_within(1.0 / self.dt_s, duration_s, self.file.max_cycles)
+    }
+
     /// Number of control cycles in the full duration (`ceil(duration / dt)`, at least 1).
     pub fn max_ticks(&self) -> u64 {
         ((self.duration_s / self.dt_s) - 1e-9).ceil().max(1.0) as u64
@@ -474,4 +514,20 @@ impl Scenario {
             .map(Path::to_path_buf)
             .unwrap_or_default()
     }
+}
+
+/// The cycles of `duration_s` at `rate_hz` (as the executive counts them), or why they are more
+/// than `max_cycles`.
+fn cycles_within(rate_hz: f64, duration_s: f64, max_cycles: u64) -> Result<u64, String> {
+    let ticks =
+        rst_exec::ExecConfig::ticks_for_duration(rate_hz, duration_s).map_err(|e| e.to_string())?;
+    if ticks > max_cycles {
+        return Err(format!(
+            "{} s at {} Hz is {ticks} cycles, more than `max_cycles` ({max_cycles}); raise \
+             `max_cycles` to run that long",
+            short(duration_s),
+            short(rate_hz)
+        ));
+    }
+    Ok(ticks)
 }

@@ -37,17 +37,20 @@ impl std::fmt::Display for BuildError {
 impl std::error::Error for BuildError {}
 
 /// The file name of a module parameter, from the SI name its crate reports: the scenario file
-/// writes degrees and milliseconds where the crates take radians and seconds.
-fn file_field(si: &str) -> String {
-    const RENAMES: [(&str, &str); 6] = [
-        ("_rad_s2", "_deg_s2"),
-        ("_rad_s", "_deg_s"),
-        ("_rad", "_deg"),
-        ("time_constant_s", "time_constant_ms"),
-        ("substep_s", "substep_ms"),
-        ("goal_in_base", "goal"),
+/// writes degrees and milliseconds where the crates take radians and seconds. Also the factor
+/// from the crate's unit to the file's, when the last renamed part changes the unit.
+fn file_field(si: &str) -> (String, Option<f64>) {
+    const DEG: f64 = 180.0 / std::f64::consts::PI;
+    const RENAMES: [(&str, &str, f64); 6] = [
+        ("_rad_s2", "_deg_s2", DEG),
+        ("_rad_s", "_deg_s", DEG),
+        ("_rad", "_deg", DEG),
+        ("time_constant_s", "time_constant_ms", 1e3),
+        ("substep_s", "substep_ms", 1e3),
+        ("goal_in_base", "goal", 1.0),
     ];
     let mut out = String::new();
+    let mut factor = None;
     for part in si.split('.') {
         if !out.is_empty() {
             out.push('.');
@@ -56,20 +59,56 @@ fn file_field(si: &str) -> String {
             Some(i) => (&part[..i], &part[i..]),
             None => (part, ""),
         };
-        let renamed = RENAMES
-            .iter()
-            .find_map(|(from, to)| name.strip_suffix(from).map(|stem| format!("{stem}{to}")))
-            .unwrap_or_else(|| name.to_string());
-        out.push_str(&renamed);
+        let renamed = RENAMES.iter().find_map(|(from, to, k)| {
+            name.strip_suffix(from)
+                .map(|stem| (format!("{stem}{to}"), *k))
+        });
+        match renamed {
+            Some((n, k)) => {
+                out.push_str(&n);
+                factor = (k != 1.0).then_some(k);
+            }
+            None => out.push_str(name),
+        }
         out.push_str(index);
     }
-    out
+    (out, factor)
 }
 
+/// `reason` with its trailing `got VALUE` in the file's unit (`VALUE * factor`), so that a
+/// `_deg` field's bad value is shown in degrees.
+fn in_file_units(reason: String, factor: Option<f64>) -> String {
+    let Some(k) = factor else { return reason };
+    let Some(i) = reason.rfind("got ") else {
+        return reason;
+    };
+    match reason[i + 4..].trim().parse::<f64>() {
+        Ok(v) => format!("{}got {}", &reason[..i], rst_core::fmt::short(v * k)),
+        Err(_) => reason,
+    }
+}
+
+/// A module's error about a field of a configuration written in file units (degrees,
+/// milliseconds): the field renamed and its value converted to what the file says.
 fn module_error(e: ModuleError) -> BuildError {
     match e {
+        ModuleError::InvalidParam { field, reason } => {
+            let (field, factor) = file_field(&field);
+            BuildError::Field {
+                field,
+                message: in_file_units(reason, factor),
+            }
+        }
+        other => BuildError::Module(other),
+    }
+}
+
+/// A module's error about a field of a configuration the file writes as the crate takes it
+/// (the resolvers' parameters, SI): field and value as they are.
+fn module_error_as_written(e: ModuleError) -> BuildError {
+    match e {
         ModuleError::InvalidParam { field, reason } => BuildError::Field {
-            field: file_field(&field),
+            field,
             message: reason,
         },
         other => BuildError::Module(other),
@@ -427,12 +466,14 @@ impl ResolverConfig {
     pub fn build(&self, model: &rst_kinematics::ArmModel) -> Result<Box<dyn Resolver>, BuildError> {
         Ok(match self {
             Self::Whitney(p) => {
-                Box::new(rst_resolve::Whitney::new(model, p).map_err(module_error)?)
+                Box::new(rst_resolve::Whitney::new(model, p).map_err(module_error_as_written)?)
             }
-            Self::Dls(p) => Box::new(rst_resolve_dls::Dls::new(model, p).map_err(module_error)?),
-            Self::Nullspace(p) => {
-                Box::new(rst_resolve_nullspace::Nullspace::new(model, p).map_err(module_error)?)
+            Self::Dls(p) => {
+                Box::new(rst_resolve_dls::Dls::new(model, p).map_err(module_error_as_written)?)
             }
+            Self::Nullspace(p) => Box::new(
+                rst_resolve_nullspace::Nullspace::new(model, p).map_err(module_error_as_written)?,
+            ),
         })
     }
 }
@@ -566,12 +607,15 @@ mod tests {
 
     #[test]
     fn si_field_names_map_to_file_names() {
-        assert_eq!(file_field("omega_lim_rad_s"), "omega_lim_deg_s");
-        assert_eq!(file_field("angular_accel_rad_s2"), "angular_accel_deg_s2");
-        assert_eq!(file_field("angle_tol_rad"), "angle_tol_deg");
-        assert_eq!(file_field("time_constant_s"), "time_constant_ms");
-        assert_eq!(file_field("goal_in_base.xyz_m[1]"), "goal.xyz_m[1]");
-        assert_eq!(file_field("weights[3]"), "weights[3]");
-        assert_eq!(file_field("v_lim_m_s"), "v_lim_m_s");
+        let name = |si: &str| file_field(si).0;
+        assert_eq!(name("omega_lim_rad_s"), "omega_lim_deg_s");
+        assert_eq!(name("angular_accel_rad_s2"), "angular_accel_deg_s2");
+        assert_eq!(name("angle_tol_rad"), "angle_tol_deg");
+        assert_eq!(name("time_constant_s"), "time_constant_ms");
+        assert_eq!(name("goal_in_base.xyz_m[1]"), "goal.xyz_m[1]");
+        assert_eq!(name("weights[3]"), "weights[3]");
+        assert_eq!(name("v_lim_m_s"), "v_lim_m_s");
+        assert_eq!(file_field("goal_in_base.xyz_m[1]").1, None);
+        assert_eq!(file_field("time_constant_s").1, Some(1e3));
     }
 }

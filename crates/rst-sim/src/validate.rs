@@ -6,8 +6,11 @@
 //! URDF files and RON files pointing at one are imported with the command's URDF flags over the
 //! file's options (`docs/urdf.md`).
 //!
-//! Scenario files are checked by `rst-scenario` (parse, convert, load the models, build every
-//! module without running): the first error of a scenario stops its check.
+//! Scenario files are checked by `rst-scenario` (parse, convert, load the models, check every
+//! value's range) and then as a run checks them before its first tick
+//! ([`prepare`](crate::run::prepare): every module built, the period, the number of cycles, the
+//! graph): the first error of a scenario stops its check, and a scenario that validates starts
+//! when run.
 
 use crate::cli::ValidateArgs;
 use anyhow::Context;
@@ -43,6 +46,9 @@ pub fn classify(text: &str) -> FileKind {
 /// (`file:line:col: ...`); empty when the file is valid. A RON file pointing at a URDF is
 /// imported with `urdf` over its options.
 pub fn validate_text(path: &Path, text: &str, urdf: &UrdfOptions) -> Vec<String> {
+    if let Err(e) = rst_core::source::check_nesting(&path.display().to_string(), text) {
+        return vec![e.to_string()];
+    }
     match classify(text) {
         FileKind::Model => validate_model(path, text),
         FileKind::UrdfModel => validate_urdf(path, urdf),
@@ -61,9 +67,19 @@ pub fn validate_model(path: &Path, text: &str) -> Vec<String> {
 /// The error of a scenario file (parse, unit conversion, model loading, and building every
 /// module without running), or nothing when it is valid.
 pub fn validate_scenario(path: &Path, text: &str) -> Vec<String> {
-    match rst_scenario::Scenario::from_str(path, text) {
+    let scenario = match rst_scenario::Scenario::from_str(path, text) {
+        Ok(s) => s,
+        Err(e) => return vec![e.to_string()],
+    };
+    // what a run checks before its first tick: the modules, the period, the number of cycles
+    // and the graph
+    match crate::run::prepare(
+        &scenario,
+        &crate::run::RunOptions::default(),
+        rst_core::Diagnostics::Cheap,
+    ) {
         Ok(_) => Vec::new(),
-        Err(e) => vec![e.to_string()],
+        Err(e) => vec![format!("{e:#}")],
     }
 }
 
@@ -86,10 +102,10 @@ pub fn command(
     let urdf = args.urdf.options();
     let mut failed = 0;
     for path in &args.files {
-        let errors = match std::fs::read_to_string(path) {
+        let errors = match rst_core::source::read_text(path) {
             Ok(_) if rst_urdf::is_urdf_path(path) => validate_urdf(path, &urdf),
             Ok(text) => validate_text(path, &text, &urdf),
-            Err(e) => vec![format!("{}: cannot read: {e}", path.display())],
+            Err(e) => vec![format!("{}: cannot read: {}", e.file, e.kind)],
         };
         if errors.is_empty() {
             writeln!(out, "ok {}", path.display()).context("writing to stdout")?;

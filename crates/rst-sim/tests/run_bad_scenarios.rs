@@ -47,7 +47,7 @@ const CASES: &[(&str, &str, &[&str])] = &[
     (
         "rate_zero",
         "rate_hz",
-        &["field `rate_hz`", "> 0 Hz, got 0"],
+        &["field `rate_hz`", "to 1000000 Hz (1 us), got 0"],
     ),
     (
         "negative_duration",

@@ -220,7 +220,10 @@ fn a_writer_failing_after_n_bytes_exits_5_and_recovers_to_a_prefix() {
     ] {
         assert!(line.contains(part), "`{part}` not in `{line}`");
     }
-    // the file ends where the writer failed: no summary, not readable to its end
+    // the file ends where the writer failed, under its partial name: no summary, not
+    // readable to its end
+    assert!(!out.exists(), "an unclosed file keeps its partial name");
+    let out = rst_sim::run::partial_path(&out);
     let damaged = std::fs::read(&out).unwrap();
     assert_eq!(damaged.len() as u64, limit);
     assert!(!matches!(mcap::Summary::read(&damaged), Ok(Some(_))));
@@ -268,6 +271,8 @@ fn sigkill_loses_at_most_the_open_chunk_and_recovers_to_a_prefix() {
     let dir = tempdir();
     let full = full_run(dir.path());
     let out = dir.path().join("killed.mcap");
+    // an earlier recording under the same name survives the killed run
+    std::fs::copy(dir.path().join("full.mcap"), &out).unwrap();
     let log = dir.path().join("ticks.log");
     let child = spawn(&[DUAL_ARM, "-o", arg(&out), "--realtime"], Some(&log));
     // about 2 s into the run: the first chunk is complete, the second open
@@ -280,7 +285,13 @@ fn sigkill_loses_at_most_the_open_chunk_and_recovers_to_a_prefix() {
     assert_eq!(done, (0..done.len() as u64).collect::<Vec<_>>());
     let last = *done.last().expect("some cycles ran in 2 s");
     assert!(last >= TICKS_PER_CHUNK, "only {} cycles in 2 s", done.len());
-    // the killed file has no summary; recover it
+    // the earlier file is untouched; the killed run's is `killed.mcap.partial`, with no
+    // summary; recover it
+    assert!(
+        std::fs::read(&out).unwrap() == std::fs::read(dir.path().join("full.mcap")).unwrap(),
+        "the earlier recording changed"
+    );
+    let out = rst_sim::run::partial_path(&out);
     let damaged = std::fs::read(&out).unwrap();
     assert!(!matches!(mcap::Summary::read(&damaged), Ok(Some(_))));
     assert!(!matches!(

@@ -120,9 +120,9 @@ pub fn import_urdf_file(
 ) -> Result<UrdfImport, UrdfError> {
     let path = path.as_ref();
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| UrdfError::Io {
+    let text = rst_core::source::read_text(path).map_err(|e| UrdfError::Io {
         file: file.clone(),
-        message: e.to_string(),
+        message: e.kind.to_string(),
     })?;
     import_urdf_str(&file, &text, options)
 }

@@ -54,9 +54,9 @@ pub fn load_arm(path: impl AsRef<Path>, overrides: &UrdfOptions) -> Result<ArmSo
         )?)));
     }
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| UrdfError::Io {
+    let text = rst_core::source::read_text(path).map_err(|e| UrdfError::Io {
         file: file.clone(),
-        message: e.to_string(),
+        message: e.kind.to_string(),
     })?;
     if rst_core::source::locate(&text, "urdf").is_some() {
         let spec: UrdfModelFile = rst_core::source::from_ron_str(&file, &text)

@@ -8,6 +8,7 @@ pub use spec::{ArmSpec, AxisRow, DhRow, Geometry, JointSpec, MotorSpec, SensorSp
 use crate::KinematicsError;
 use nalgebra::{Isometry3, Translation3, Unit, UnitQuaternion, Vector3};
 use ron_path::ron_error_with_path;
+use rst_core::limits;
 use rst_core::source::{self, SourceError};
 use std::path::Path;
 
@@ -70,9 +71,9 @@ impl ArmModel {
     /// Read and check a RON model file.
     pub fn from_ron_file(path: impl AsRef<Path>) -> Result<Self, KinematicsError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|e| KinematicsError::Io {
-            file: path.display().to_string(),
-            message: e.to_string(),
+        let text = rst_core::source::read_text(path).map_err(|e| KinematicsError::Io {
+            file: e.file,
+            message: e.kind.to_string(),
         })?;
         Self::from_ron_str(&path.display().to_string(), &text)
     }
@@ -142,8 +143,8 @@ impl ArmModel {
         }
         let por = spec.por_offset_m;
         for (k, v) in [por.0, por.1, por.2].into_iter().enumerate() {
-            if !v.is_finite() {
-                issue(format!("por_offset_m[{k}]"), not_finite(v));
+            if let Err(m) = limits::length_m(v) {
+                issue(format!("por_offset_m[{k}]"), m);
             }
         }
         let mut names = std::collections::HashSet::new();
@@ -151,17 +152,28 @@ impl ArmModel {
         for (i, j) in spec.joints.iter().enumerate() {
             let f = |name: &str| format!("joints[{i}].{name}");
             let mut values_finite = true;
-            for (name, v) in [
-                ("sign", Some(j.sign)),
-                ("center_deg", j.center_deg),
-                ("low_deg", Some(j.low_deg)),
-                ("high_deg", Some(j.high_deg)),
-                ("rate_limit_deg_s", Some(j.rate_limit_deg_s)),
-                ("accel_limit_deg_s2", j.accel_limit_deg_s2),
-                ("inertia_kg_m2", j.inertia_kg_m2),
-            ] {
+            for (name, v) in [("sign", Some(j.sign)), ("inertia_kg_m2", j.inertia_kg_m2)] {
                 if let Some(v) = v.filter(|v| !v.is_finite()) {
                     issue(f(name), not_finite(v));
+                    values_finite = false;
+                }
+            }
+            type Check = fn(f64) -> Result<(), String>;
+            for (name, v, check) in [
+                ("center_deg", j.center_deg, limits::angle_deg as Check),
+                ("low_deg", Some(j.low_deg), limits::angle_deg),
+                ("high_deg", Some(j.high_deg), limits::angle_deg),
+                (
+                    "rate_limit_deg_s",
+                    Some(j.rate_limit_deg_s),
+                    limits::angular_speed_deg_s,
+                ),
+                ("accel_limit_deg_s2", j.accel_limit_deg_s2, |v| {
+                    limits::angular_accel_rad_s2(v.to_radians())
+                }),
+            ] {
+                if let Some(Err(m)) = v.map(check) {
+                    issue(f(name), m);
                     values_finite = false;
                 }
             }
@@ -229,14 +241,18 @@ impl ArmModel {
         match &spec.geometry {
             Geometry::ModifiedDh(rows) => {
                 for (i, r) in rows.iter().enumerate() {
-                    for (name, v) in [
-                        ("a_m", r.a_m),
-                        ("alpha_deg", r.alpha_deg),
-                        ("d_m", r.d_m),
-                        ("theta_offset_deg", r.theta_offset_deg),
+                    for (name, v, check) in [
+                        (
+                            "a_m",
+                            r.a_m,
+                            limits::length_m as fn(f64) -> Result<(), String>,
+                        ),
+                        ("alpha_deg", r.alpha_deg, limits::angle_deg),
+                        ("d_m", r.d_m, limits::length_m),
+                        ("theta_offset_deg", r.theta_offset_deg, limits::angle_deg),
                     ] {
-                        if !v.is_finite() {
-                            issue(format!("geometry[{i}].{name}"), not_finite(v));
+                        if let Err(m) = check(v) {
+                            issue(format!("geometry[{i}].{name}"), m);
                         }
                     }
                     // RotX(alpha) TransX(a) RotZ(theta) TransZ(d) = RotX(alpha) TransX(a) TransZ(d) RotZ(theta)
@@ -263,8 +279,8 @@ impl ArmModel {
                         }
                     }
                     for (k, v) in p.iter().enumerate() {
-                        if !v.is_finite() {
-                            issue(format!("geometry[{i}].point_m[{k}]"), not_finite(*v));
+                        if let Err(m) = limits::length_m(*v) {
+                            issue(format!("geometry[{i}].point_m[{k}]"), m);
                         }
                     }
                     let norm = a.norm();
@@ -308,14 +324,10 @@ impl ArmModel {
             ("sensor.bias_deg", s.bias_deg, false),
             ("sensor.quantization_deg", s.quantization_deg, true),
         ] {
-            if !v.is_finite() || (nonneg && v < 0.0) {
-                issue(
-                    name.into(),
-                    format!(
-                        "must be finite{}, got {v}",
-                        if nonneg { " and >= 0" } else { "" }
-                    ),
-                );
+            if let Err(m) = limits::angle_deg(v) {
+                issue(name.into(), m);
+            } else if nonneg && v < 0.0 {
+                issue(name.into(), format!("must be >= 0, got {v}"));
             }
         }
         if !issues.is_empty() {

@@ -4,8 +4,9 @@
 use super::execute::run;
 use super::fault::Fault;
 use super::options::{Output, RunOptions};
-use super::outcome::failure;
+use super::outcome::{failure, ExitKind};
 use super::print::print_summary;
+use super::signals::Signals;
 use crate::error::UsageError;
 use anyhow::Context;
 use clap::Args;
@@ -15,7 +16,7 @@ use rst_scenario::Scenario;
 use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
 /// Arguments of the run form, `rst-sim SCENARIO.ron [options]`.
@@ -104,21 +105,21 @@ pub fn command(args: &RunArgs, out: &mut dyn Write) -> anyhow::Result<ExitCode> 
         .scenario
         .as_ref()
         .ok_or_else(|| UsageError("no scenario file given".into()))?;
-    let cancel = Arc::new(AtomicBool::new(false));
-    {
-        let flag = cancel.clone();
-        // A second handler cannot be installed in one process (tests call `execute` once per
-        // process); a failure to install only means SIGINT keeps its default action.
-        let _ = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst));
-    }
+    let signals = Signals::install();
     let progress = !args.quiet && std::io::IsTerminal::is_terminal(&std::io::stderr());
     let scenario = Scenario::load(path).map_err(|e| UsageError(e.to_string()))?;
-    let result = run(scenario, &args.options(cancel, progress)?)?;
+    let result = run(scenario, &args.options(signals.cancel_flag(), progress)?)?;
     if !args.quiet {
         print_summary(out, &result).context("writing the summary")?;
     }
     match failure(&result) {
         None => Ok(ExitCode::SUCCESS),
-        Some(f) => Err(f.into()),
+        Some(mut f) => {
+            if let (ExitKind::Cancelled, Some((name, kind))) = (f.kind, signals.received()) {
+                f.kind = kind;
+                f.message = format!("{name}: {}", f.message);
+            }
+            Err(f.into())
+        }
     }
 }

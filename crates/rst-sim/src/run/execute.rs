@@ -51,29 +51,44 @@ pub fn run(mut scenario: Scenario, options: &RunOptions) -> anyhow::Result<RunRe
     } else {
         Diagnostics::Cheap
     };
-    let arms = build_arms_with(&scenario, diagnostics, options.fault)
-        .map_err(|e| UsageError(format!("{e:#}")))?;
-    let recorder = match &output {
-        None => None,
-        Some(out) => Some(open_recorder(&scenario, out, options.fault)?),
+    // everything that can refuse the run is checked before the output file is created
+    let mut exec = prepare(&scenario, options, diagnostics)?;
+    let max_ticks = exec.config().max_ticks;
+    let (recorder, partial) = match &output {
+        None => (None, None),
+        Some(out) if out.is_dir() => {
+            return Err(RunFailure {
+                kind: ExitKind::Write,
+                message: format!(
+                    "cannot create the output file {}: it is a folder",
+                    out.display()
+                ),
+            }
+            .into())
+        }
+        // a device or FIFO (`-o /dev/null`) is written as it is, never renamed over
+        Some(out) if out.exists() && !out.is_file() => (
+            Some(open_recorder(&scenario, out, options.fault)?),
+            Some(out.clone()),
+        ),
+        Some(out) => {
+            let partial = partial_path(out);
+            (
+                Some(open_recorder(&scenario, &partial, options.fault)?),
+                Some(partial),
+            )
+        }
     };
-    let mut config = ExecConfig::for_duration(1.0 / scenario.dt_s, scenario.duration_s)
-        .map_err(|e| UsageError(e.to_string()))?;
-    config.stop_when_all_terminal = scenario.file.stop_when_done;
-    config.threads = options.threads;
-    if options.realtime {
-        config.pacing = Pacing::Realtime {
-            policy: scenario.file.overrun_policy,
-        };
+    let renames = partial.as_ref() != output.as_ref();
+    let mut sink = RunSink::new(&scenario, recorder, partial);
+    if let (Some(out), true) = (&output, renames) {
+        sink = sink.renaming_to(out.clone());
     }
-    let mut sink = RunSink::new(&scenario, recorder, output);
     if let Some(path) = &options.tick_log {
         let log = std::fs::File::create(path)
             .with_context(|| format!("creating the tick log {}", path.display()))?;
         sink = sink.with_tick_log(log);
     }
-    let max_ticks = config.max_ticks;
-    let mut exec = Executive::new(config, arms).map_err(|e| UsageError(e.to_string()))?;
     if let Some(cancel) = &options.cancel {
         exec = exec.with_cancel_flag(cancel.clone());
     }
@@ -91,6 +106,42 @@ pub fn run(mut scenario: Scenario, options: &RunOptions) -> anyhow::Result<RunRe
         error: outcome.error,
         record_error: sink.take_record_error(),
     })
+}
+
+/// The executive of a run of `scenario` with `options`, every module built with `diagnostics`:
+/// what `rst-sim validate` and a run both check before the first tick. Errors are
+/// [`UsageError`]s.
+pub fn prepare(
+    scenario: &Scenario,
+    options: &RunOptions,
+    diagnostics: Diagnostics,
+) -> anyhow::Result<Executive> {
+    scenario
+        .cycles_for(scenario.duration_s)
+        .map_err(|e| UsageError(format!("{}: {e}", scenario.path.display())))?;
+    let arms = build_arms_with(scenario, diagnostics, options.fault)
+        .map_err(|e| UsageError(format!("{e:#}")))?;
+    let mut config = ExecConfig::for_duration(1.0 / scenario.dt_s, scenario.duration_s)
+        .map_err(|e| UsageError(format!("{}: {e}", scenario.path.display())))?;
+    config.stop_when_all_terminal = scenario.file.stop_when_done;
+    config.threads = options.threads;
+    if options.realtime {
+        config.pacing = Pacing::Realtime {
+            policy: scenario.file.overrun_policy,
+        };
+    }
+    Executive::new(config, arms).map_err(|e| UsageError(e.to_string()).into())
+}
+
+/// The file a run writes while it runs: `OUT.mcap.partial` beside `OUT.mcap`, renamed over it
+/// once closed with its summary.
+pub fn partial_path(out: &Path) -> PathBuf {
+    let mut name = out
+        .file_name()
+        .map(|n| n.to_os_string())
+        .unwrap_or_default();
+    name.push(".partial");
+    out.with_file_name(name)
 }
 
 /// Create `out` (and its folder) and start recording `scenario` into it; every failure is a

@@ -6,14 +6,15 @@
 //! run statistics of the summary table. On a terminal, a run that lasts longer than a second
 //! shows a progress bar, drawn by the calling thread from the executive's progress counter
 //! while the executive runs on a thread of its own. Whatever ends the run (every
-//! arm arrived, a stall, a module error or panic, SIGINT, a failing writer), the sink's
+//! arm arrived, a stall, a module error or panic, SIGINT, SIGTERM or SIGHUP, a failing writer), the sink's
 //! `finish` closes the MCAP file with its summary where the process survives, and the exit code
 //! says what happened (see [`ExitKind`] and `docs/cli.md`).
 //!
 //! The files, by job: `args` (the command line's [`RunArgs`] and [`command`]), `options`
 //! ([`RunOptions`]), `execute` (the run: [`run()`], [`build_arms`]), `sink` ([`RunSink`], the
 //! recorder's setup), `summary` ([`RunSummary`]), `print` (the summary table), `outcome`
-//! ([`RunResult`], [`failure`], exit codes) and `fault` (fault injection, [`Fault`]).
+//! ([`RunResult`], [`failure`], exit codes), `signals` (the signals a run handles,
+//! [`Signals`]) and `fault` (fault injection, [`Fault`]).
 
 mod args;
 mod execute;
@@ -21,14 +22,16 @@ mod fault;
 mod options;
 mod outcome;
 mod print;
+mod signals;
 mod sink;
 mod summary;
 
 pub use args::{command, RunArgs, TICK_LOG_ENV};
-pub use execute::{build_arms, build_arms_with, run};
+pub use execute::{build_arms, build_arms_with, partial_path, prepare, run};
 pub use fault::Fault;
 pub use options::{Output, RunOptions};
 pub use outcome::{failure, ExitKind, RunFailure, RunResult};
 pub use print::print_summary;
+pub use signals::Signals;
 pub use sink::{recorder_options, recorder_setup, RunSink, WriteSeek};
 pub use summary::{ArmSummary, CoordinationSummary, RunSummary};

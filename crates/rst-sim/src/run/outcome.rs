@@ -35,6 +35,10 @@ pub enum ExitKind {
     Overrun,
     /// 130: interrupted (SIGINT).
     Cancelled,
+    /// 143: terminated (SIGTERM).
+    Terminated,
+    /// 129: hung up (SIGHUP).
+    HungUp,
 }
 
 impl ExitKind {
@@ -46,6 +50,8 @@ impl ExitKind {
             Self::Write => 5,
             Self::Overrun => 6,
             Self::Cancelled => 130,
+            Self::Terminated => 143,
+            Self::HungUp => 129,
         }
     }
 }

@@ -82,6 +82,8 @@ fn actual_world_from_por(
 pub struct RunSink {
     recorder: Option<Recorder>,
     output: Option<PathBuf>,
+    /// Where `output` is renamed once closed with its summary ([`RunSink::renaming_to`]).
+    rename_to: Option<PathBuf>,
     arms: Vec<ArmStats>,
     initial_offsets: Vec<Option<(Vector3<f64>, UnitQuaternion<f64>)>>,
     coordination: CoordinationSummary,
@@ -128,6 +130,7 @@ impl RunSink {
         Self {
             recorder,
             output,
+            rename_to: None,
             arms,
             initial_offsets: vec![None; n],
             coordination: CoordinationSummary::default(),
@@ -151,9 +154,39 @@ impl RunSink {
         self
     }
 
-    /// The MCAP file this sink records to, if any.
+    /// Rename the output file to `target` once it is closed with its summary (the run writes
+    /// `OUT.mcap.partial` and keeps an older `OUT.mcap` until then); a file left unclosed keeps
+    /// its partial name.
+    pub fn renaming_to(mut self, target: PathBuf) -> Self {
+        self.rename_to = Some(target);
+        self
+    }
+
+    /// The MCAP file this sink records to, if any: after `finish`, its final name.
     pub fn output(&self) -> Option<&PathBuf> {
         self.output.as_ref()
+    }
+
+    /// Give the closed output file its final name, if it has one to take.
+    fn rename_closed_file(&mut self) -> Result<(), SinkError> {
+        let (Some(from), Some(to)) = (self.output.clone(), self.rename_to.take()) else {
+            return Ok(());
+        };
+        match std::fs::rename(&from, &to) {
+            Ok(()) => {
+                self.output = Some(to);
+                Ok(())
+            }
+            Err(e) => {
+                let message = format!(
+                    "cannot rename the closed recording {} to {}: {e}",
+                    from.display(),
+                    to.display()
+                );
+                self.record_error.get_or_insert_with(|| message.clone());
+                Err(SinkError::failed(message))
+            }
+        }
     }
 
     /// The summary: the one `finish` wrote into the file, or, when the executive did not call
@@ -322,7 +355,9 @@ impl CycleSink for RunSink {
             Some(r) => match r.finish(&summary) {
                 Ok(done) => {
                     self.record_report = Some(done.report);
-                    Ok(())
+                    // closed (flushed above) before it takes its final name
+                    drop(done.writer);
+                    self.rename_closed_file()
                 }
                 Err(e) => {
                     let message = self.write_error_message(&e);

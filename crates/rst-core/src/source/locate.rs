@@ -1,16 +1,12 @@
-//! Where a field stands in a RON file.
-//!
-//! serde reports line and column for syntax errors and unknown or missing fields, but a value
-//! that parses and then fails validation (a low hardstop above the high one, a non-unit axis)
-//! has no position once deserialized. [`locate`] finds it again: it scans the RON text, tracks
-//! the path of struct fields and list indices, and returns the 1-based line and column of the
-//! field named by a path such as `joints[3].low_deg`.
-//!
-//! The scanner knows RON's comments (line and nested block), strings, raw strings and chars, so
-//! brackets or names inside them never count. Unnamed parentheses (enum variant wrappers such as
-//! `ModifiedDh([...])`, tuples such as `(0.0, 0.0, 1.0)`) count as list-like levels: a tuple's
-//! elements are addressed by index (`por_offset_m[2]`), and a variant wrapper's single element
-//! may be skipped in the path (`geometry[1].a_m` for `geometry: ModifiedDh([..., (a_m: ...)])`).
+//! The locator: where a field stands in a RON text ([`locate`]), and how deep its brackets
+//! nest ([`check_nesting`]).
+
+use super::SourceError;
+
+/// The deepest nesting of brackets (`(`, `[`, `{`) a RON file may have. rst's own files nest
+/// at most 6 deep; RON's parser stops at 128. A deeper file is refused before it is parsed
+/// ([`check_nesting`]), and the locator stops there.
+pub const MAX_NESTING: usize = 64;
 
 /// One step of a path: a struct field name or an element index.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -81,14 +77,6 @@ struct Frame {
     /// An unnamed `(` right after a name (`ModifiedDh(`, `Constant(`): a variant or struct
     /// wrapper, transparent in paths while it holds its first element.
     wrapper: bool,
-}
-
-/// Recorded path element: a field, or an index that may be skipped when it is a 0 inside an
-/// unnamed parenthesis (a variant wrapper).
-#[derive(Clone, Debug)]
-enum Rec {
-    Field(String),
-    Index { i: usize, skippable: bool },
 }
 
 struct Scanner {
@@ -224,92 +212,137 @@ impl Scanner {
     }
 }
 
-fn current_path(stack: &[Frame]) -> Vec<Rec> {
-    let mut path = Vec::new();
-    for f in stack {
-        match f.level {
-            Level::Paren if f.keyed => {
-                if let Some(k) = &f.key {
-                    path.push(Rec::Field(k.clone()));
-                }
-            }
-            Level::Paren if f.wrapper && f.index == 0 => {}
-            Level::Paren => path.push(Rec::Index {
-                i: f.index,
-                skippable: f.index == 0,
-            }),
-            Level::Bracket => path.push(Rec::Index {
-                i: f.index,
-                skippable: false,
-            }),
-            Level::Brace => {
-                if let Some(k) = &f.key {
-                    path.push(Rec::Field(k.clone()));
-                }
-            }
-        }
-    }
-    path
+/// The query positions reachable after a prefix of the path: bit `p` set means the first `p`
+/// segments of the query match the path so far. Queries longer than [`MAX_QUERY`] segments are
+/// never found.
+type Reach = u128;
+
+/// The longest path [`locate`] looks for, in segments.
+const MAX_QUERY: usize = 127;
+
+/// The path element a frame stands for, given its current state: a field, or an element
+/// index that a query may skip when it is a 0 inside an unnamed parenthesis (a variant
+/// wrapper), or nothing (a wrapper holding its first element, a struct before its first key).
+enum Elem<'a> {
+    None,
+    Field(&'a str),
+    Index { i: usize, skippable: bool },
 }
 
-fn matches(rec: &[Rec], query: &[Segment]) -> bool {
-    match (rec.first(), query.first()) {
-        (None, None) => true,
-        (None, Some(_)) => false,
-        (
-            Some(Rec::Index {
-                skippable: true, ..
-            }),
-            _,
-        ) if matches(&rec[1..], query) => true,
-        (Some(r), Some(q)) => {
-            let same = match (r, q) {
-                (Rec::Field(a), Segment::Field(b)) => a == b,
-                (Rec::Index { i, .. }, Segment::Index(j)) => i == j,
-                _ => false,
-            };
-            same && matches(&rec[1..], &query[1..])
-        }
-        (Some(_), None) => false,
+fn elem(f: &Frame) -> Elem<'_> {
+    match f.level {
+        Level::Paren if f.keyed => f.key.as_deref().map_or(Elem::None, Elem::Field),
+        Level::Paren if f.wrapper && f.index == 0 => Elem::None,
+        Level::Paren => Elem::Index {
+            i: f.index,
+            skippable: f.index == 0,
+        },
+        Level::Bracket => Elem::Index {
+            i: f.index,
+            skippable: false,
+        },
+        Level::Brace => f.key.as_deref().map_or(Elem::None, Elem::Field),
     }
+}
+
+/// The positions reachable after `reach` and one more path element `e`; `work` counts the
+/// positions tried.
+fn advance(query: &[Segment], reach: Reach, e: &Elem<'_>, work: &mut u64) -> Reach {
+    if matches!(e, Elem::None) {
+        return reach;
+    }
+    let mut out = 0;
+    let mut bits = reach;
+    while bits != 0 {
+        let p = bits.trailing_zeros() as usize;
+        bits &= bits - 1;
+        *work += 1;
+        if let Elem::Index {
+            skippable: true, ..
+        } = e
+        {
+            out |= 1 << p;
+        }
+        let same = match (e, query.get(p)) {
+            (Elem::Field(a), Some(Segment::Field(b))) => a == b,
+            (Elem::Index { i, .. }, Some(Segment::Index(j))) => i == j,
+            _ => false,
+        };
+        if same {
+            out |= 1 << (p + 1);
+        }
+    }
+    out
 }
 
 /// The 1-based position of the field or element at `path` in the RON `text`: the start of the
 /// field name for a field, the start of the value for a list or tuple element.
-/// Returns `None` when the path is malformed or not found.
+/// Returns `None` when the path is malformed or not found, and for a text nested deeper than
+/// [`MAX_NESTING`] (where the search stops).
 pub fn locate(text: &str, path: &str) -> Option<Position> {
-    let query = parse_path(path)?;
-    let mut found = None;
-    scan(text, |rec, pos| {
-        if found.is_none() && matches(rec, &query) {
-            found = Some(pos);
-        }
-    });
-    found
+    locate_counting(text, path).0
 }
 
-/// Walk `text`, calling `visit(path, position)` at every field name and every element start.
-fn scan(text: &str, mut visit: impl FnMut(&[Rec], Position)) {
+/// [`locate`], and the work it did: characters read plus path positions tried. The work grows
+/// linearly with the text (at most [`MAX_NESTING`] + 1 positions per field or element), which
+/// a test checks at two sizes.
+#[doc(hidden)]
+pub fn locate_counting(text: &str, path: &str) -> (Option<Position>, u64) {
+    let Some(query) = parse_path(path).filter(|q| q.len() <= MAX_QUERY) else {
+        return (None, 0);
+    };
+    let done: Reach = 1 << query.len();
+    let mut work = 0;
+    let mut found = None;
+    scan(text, &query, &mut work, |reach, pos| {
+        if reach & done != 0 {
+            found = Some(pos);
+            true
+        } else {
+            false
+        }
+    });
+    (found, work)
+}
+
+/// Walk `text`, calling `visit(reach, position)` at every field name and every element start,
+/// with the query positions `reach` that the path to it reaches; `visit` returns true to stop.
+/// Each frame keeps what its parent's path reaches, so a visit costs one path element, not the
+/// whole path. The walk stops at a nesting deeper than [`MAX_NESTING`].
+fn scan(
+    text: &str,
+    query: &[Segment],
+    work: &mut u64,
+    mut visit: impl FnMut(Reach, Position) -> bool,
+) {
     let mut s = Scanner::new(text);
-    let mut stack: Vec<Frame> = Vec::new();
+    // each frame and what the path reaches before it
+    let mut stack: Vec<(Frame, Reach)> = Vec::new();
+    let reach_at = |stack: &[(Frame, Reach)], work: &mut u64| match stack.last() {
+        None => 1,
+        Some((f, before)) => advance(query, *before, &elem(f), work),
+    };
     // whether the next token starts a new element of the innermost container
     let mut element_pending = false;
     // whether the last token was a name not followed by `:` (a variant or struct name)
     let mut after_name = false;
     loop {
+        let before = s.pos;
         s.skip_trivia();
         let Some(c) = s.peek() else { break };
         let start = s.here();
         if element_pending && !matches!(c, ')' | ']' | '}' | ',') {
             element_pending = false;
-            if let Some(top) = stack.last() {
+            if let Some((top, _)) = stack.last() {
                 let wrapped = top.wrapper && top.index == 0;
                 if !wrapped
                     && (top.level == Level::Bracket || (top.level == Level::Paren && !top.keyed))
                 {
                     // peek whether this is `ident :` (then the paren becomes keyed)
-                    if !(top.level == Level::Paren && is_key_ahead(&s)) {
-                        visit(&current_path(&stack), start);
+                    if !(top.level == Level::Paren && is_key_ahead(&s))
+                        && visit(reach_at(&stack, work), start)
+                    {
+                        break;
                     }
                 }
             }
@@ -318,18 +351,25 @@ fn scan(text: &str, mut visit: impl FnMut(&[Rec], Position)) {
         after_name = false;
         match c {
             '(' | '[' | '{' => {
+                if stack.len() >= MAX_NESTING {
+                    break;
+                }
                 s.bump();
-                stack.push(Frame {
-                    level: match c {
-                        '(' => Level::Paren,
-                        '[' => Level::Bracket,
-                        _ => Level::Brace,
+                let reach = reach_at(&stack, work);
+                stack.push((
+                    Frame {
+                        level: match c {
+                            '(' => Level::Paren,
+                            '[' => Level::Bracket,
+                            _ => Level::Brace,
+                        },
+                        index: 0,
+                        key: None,
+                        keyed: false,
+                        wrapper,
                     },
-                    index: 0,
-                    key: None,
-                    keyed: false,
-                    wrapper,
-                });
+                    reach,
+                ));
                 element_pending = true;
             }
             ')' | ']' | '}' => {
@@ -338,7 +378,7 @@ fn scan(text: &str, mut visit: impl FnMut(&[Rec], Position)) {
             }
             ',' => {
                 s.bump();
-                if let Some(top) = stack.last_mut() {
+                if let Some((top, _)) = stack.last_mut() {
                     top.index += 1;
                     top.key = None;
                 }
@@ -360,11 +400,13 @@ fn scan(text: &str, mut visit: impl FnMut(&[Rec], Position)) {
                 s.skip_trivia();
                 if s.peek() == Some(':') {
                     s.bump();
-                    if let Some(top) = stack.last_mut() {
+                    if let Some((top, _)) = stack.last_mut() {
                         if top.level == Level::Paren || top.level == Level::Brace {
                             top.keyed = true;
                             top.key = Some(ident);
-                            visit(&current_path(&stack), start);
+                            if visit(reach_at(&stack, work), start) {
+                                break;
+                            }
                         }
                     }
                 } else {
@@ -375,6 +417,7 @@ fn scan(text: &str, mut visit: impl FnMut(&[Rec], Position)) {
                 s.bump();
             }
         }
+        *work += (s.pos - before) as u64;
     }
 }
 
@@ -400,6 +443,45 @@ fn is_key_ahead(s: &Scanner) -> bool {
         }
     }
     s.peek_at(k) == Some(':')
+}
+
+/// An error when `text` (the contents of `file`) nests its brackets deeper than
+/// [`MAX_NESTING`], at the first bracket past the limit; strings and comments do not count.
+/// Linear in the text.
+pub fn check_nesting(file: &str, text: &str) -> Result<(), SourceError> {
+    let mut s = Scanner::new(text);
+    let mut depth = 0usize;
+    loop {
+        s.skip_trivia();
+        let Some(c) = s.peek() else { return Ok(()) };
+        match c {
+            '(' | '[' | '{' => {
+                if depth == MAX_NESTING {
+                    return Err(SourceError {
+                        file: file.to_string(),
+                        pos: Some(s.here()),
+                        field: None,
+                        message: format!(
+                            "brackets nest deeper than {MAX_NESTING} levels, the limit for \
+                             rst's RON files"
+                        ),
+                    });
+                }
+                depth += 1;
+                s.bump();
+            }
+            ')' | ']' | '}' => {
+                depth = depth.saturating_sub(1);
+                s.bump();
+            }
+            '"' => s.skip_string(),
+            '\'' => s.skip_char_literal(),
+            'r' if matches!(s.peek_at(1), Some('#') | Some('"')) => s.skip_raw_string(),
+            _ => {
+                s.bump();
+            }
+        }
+    }
 }
 
 #[cfg(test)]
@@ -471,130 +553,66 @@ mod tests {
         assert_eq!(locate(TEXT, "joints[7]"), None);
         assert_eq!(locate(TEXT, "missing"), None);
     }
-}
 
-/// An error at a place in a source file: what every loader of RON files reports.
-///
-/// Displayed as `file:line:col: field `path`: message`, the form editors and terminals link.
-#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
-#[error("{file}:{}: {}{message}", pos.map(|p| p.to_string()).unwrap_or_else(|| "?".into()), field.as_ref().map(|f| format!("field `{f}`: ")).unwrap_or_default())]
-pub struct SourceError {
-    /// The file (as given by the caller).
-    pub file: String,
-    /// Where in the file, when known.
-    pub pos: Option<Position>,
-    /// The field path (`joints[2].low_deg`) or field name, when known.
-    pub field: Option<String>,
-    /// What is wrong, lowercase.
-    pub message: String,
-}
+    /// `blocks` copies of a block nested `depth` deep, each level a keyed struct field, with a
+    /// list at the bottom: `(a: (a: ... [1, 2] ...)),`.
+    fn nested(blocks: usize, depth: usize) -> String {
+        let block = format!("{}[1, 2]{}", "(a: ".repeat(depth), ")".repeat(depth));
+        format!("[{}]", vec![block; blocks].join(",\n"))
+    }
 
-impl SourceError {
-    /// An error about the field at `path` in `text`, located by [`locate`].
-    pub fn at_field(file: &str, text: &str, path: &str, message: impl Into<String>) -> Self {
-        Self {
-            file: file.to_string(),
-            pos: locate(text, path),
-            field: Some(path.to_string()),
-            message: message.into(),
+    #[test]
+    fn work_grows_linearly_with_the_text() {
+        // deep nesting made the old locator quadratic: it rebuilt the whole path at each field
+        for depth in [8, MAX_NESTING - 2] {
+            let (small, large) = (nested(200, depth), nested(400, depth));
+            let path = "[399].a.b";
+            let (found_small, w_small) = locate_counting(&small, path);
+            let (found_large, w_large) = locate_counting(&large, path);
+            assert_eq!((found_small, found_large), (None, None));
+            let ratio = w_large as f64 / w_small as f64;
+            assert!(
+                (1.9..2.1).contains(&ratio),
+                "depth {depth}: {w_small} -> {w_large}"
+            );
+            // at most a few units of work per character
+            assert!(
+                w_large < 4 * large.len() as u64,
+                "{w_large} for {}",
+                large.len()
+            );
         }
+        // still found, at the right place, at the deepest level allowed
+        let t = nested(3, MAX_NESTING - 2);
+        let path = format!("[2]{}[1]", ".a".repeat(MAX_NESTING - 2));
+        let p = locate(&t, &path).expect("found");
+        assert_eq!(p.line, 3);
     }
-}
 
-/// The RON options every rst loader uses: `UNWRAP_VARIANT_NEWTYPES` (flat module configs) and
-/// `IMPLICIT_SOME` (optional fields written without `Some(...)`).
-pub fn ron_options() -> ron::Options {
-    ron::Options::default().with_default_extension(
-        ron::extensions::Extensions::UNWRAP_VARIANT_NEWTYPES
-            | ron::extensions::Extensions::IMPLICIT_SOME,
-    )
-}
-
-/// Deserialize `text` (the contents of `file`) with [`ron_options`], turning a RON error into a
-/// [`SourceError`] with line, column and, where RON names it, the field and the valid choices.
-pub fn from_ron_str<T: serde::de::DeserializeOwned>(
-    file: &str,
-    text: &str,
-) -> Result<T, SourceError> {
-    ron_options()
-        .from_str(text)
-        .map_err(|e| ron_error(file, &e))
-}
-
-/// Convert a RON error into a [`SourceError`].
-pub fn ron_error(file: &str, e: &ron::error::SpannedError) -> SourceError {
-    use ron::Error as E;
-    let pos = Some(Position {
-        line: e.span.start.line,
-        col: e.span.start.col,
-    });
-    let list = |xs: &[&str]| {
-        xs.iter()
-            .map(|x| format!("`{x}`"))
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
-    let (field, message) = match &e.code {
-        E::NoSuchStructField {
-            expected,
-            found,
-            outer,
-        } => (
-            Some(found.clone()),
-            format!(
-                "unknown field `{found}`{}; expected one of {}",
-                outer
-                    .as_ref()
-                    .map(|o| format!(" in `{o}`"))
-                    .unwrap_or_default(),
-                list(expected)
-            ),
-        ),
-        E::MissingStructField { field, outer } => (
-            Some(field.to_string()),
-            format!(
-                "missing field `{field}`{}",
-                outer
-                    .as_ref()
-                    .map(|o| format!(" in `{o}`"))
-                    .unwrap_or_default()
-            ),
-        ),
-        E::DuplicateStructField { field, outer } => (
-            Some(field.to_string()),
-            format!(
-                "duplicate field `{field}`{}",
-                outer
-                    .as_ref()
-                    .map(|o| format!(" in `{o}`"))
-                    .unwrap_or_default()
-            ),
-        ),
-        E::NoSuchEnumVariant {
-            expected,
-            found,
-            outer,
-        } => (
-            outer.clone(),
-            format!(
-                "unknown variant `{found}`; expected one of {}",
-                list(expected)
-            ),
-        ),
-        other => (None, lowercase_first(&other.to_string())),
-    };
-    SourceError {
-        file: file.to_string(),
-        pos,
-        field,
-        message,
-    }
-}
-
-fn lowercase_first(s: &str) -> String {
-    let mut c = s.chars();
-    match c.next() {
-        Some(f) => f.to_lowercase().collect::<String>() + c.as_str(),
-        None => String::new(),
+    #[test]
+    fn nesting_past_the_limit_is_refused_where_it_starts() {
+        let ok = nested(1, MAX_NESTING - 2);
+        assert_eq!(check_nesting("f.ron", &ok), Ok(()));
+        let deep = "(".repeat(100_000);
+        let e = check_nesting("f.ron", &deep).unwrap_err();
+        assert_eq!(
+            e.pos,
+            Some(Position {
+                line: 1,
+                col: MAX_NESTING + 1
+            })
+        );
+        assert!(e.to_string().contains("64 levels"), "{e}");
+        // brackets in strings and comments do not nest
+        let quoted = format!(
+            "(a: \"{}\", /* {} */ b: 1)",
+            "(".repeat(100),
+            "[".repeat(100)
+        );
+        assert_eq!(check_nesting("f.ron", &quoted), Ok(()));
+        // the locator stops at the limit instead of walking 100,000 levels
+        let (found, work) = locate_counting(&deep, "a");
+        assert_eq!(found, None);
+        assert!(work < 4 * MAX_NESTING as u64, "{work}");
     }
 }
