@@ -217,7 +217,7 @@ impl ArmSim {
         c: f64,
         substeps: usize,
         h: f64,
-        decay: f64,
+        (decay, rise): (f64, f64),
     ) -> JointFlags {
         let tau = self.settings.time_constant_s;
         let max_dv = self.settings.accel_limits_rad_s2[i] * h;
@@ -237,7 +237,7 @@ impl ArmSim {
                 let v_new = v + max_dv.copysign(dv);
                 (v_new, 0.5 * (v + v_new) * h)
             } else {
-                (v_lag, c * h + (v - c) * tau * (1.0 - decay))
+                (v_lag, c * h + (v - c) * tau * rise)
             };
             let mut q_new = q + dq;
             let mut v_new = v_new;
@@ -314,7 +314,13 @@ impl Plant for ArmSim {
             .max(1.0) as usize;
         let h = dt / substeps as f64;
         let tau = self.settings.time_constant_s;
-        let decay = if tau > 0.0 { (-h / tau).exp() } else { 0.0 };
+        // e^{-h/tau} and 1 - e^{-h/tau}, the second by expm1: with a huge lag (h/tau below
+        // 1e-16) `1 - exp` rounds to 0 and the position would follow the command with no lag
+        let (decay, rise) = if tau > 0.0 {
+            ((-h / tau).exp(), -(-h / tau).exp_m1())
+        } else {
+            (0.0, 1.0)
+        };
         for i in 0..n {
             let limit = self.settings.rate_limits_rad_s[i];
             let mut c = cmd.qd[i];
@@ -323,7 +329,7 @@ impl Plant for ArmSim {
                 c = limit.copysign(c);
                 flags.insert(JointFlags::RATE_LIMITED);
             }
-            flags.insert(self.integrate_joint(i, c, substeps, h, decay));
+            flags.insert(self.integrate_joint(i, c, substeps, h, (decay, rise)));
             flags.insert(self.stop_flags(i));
             out.flags[i] = flags;
         }
