@@ -107,6 +107,52 @@ fn zero_and_tiny_time_constants_are_exact_and_stable() {
     }
 }
 
+/// A huge lag is the limit of no motion: with tau = 1e17 s (the 1e20 ms a hostile file gave)
+/// the arm does not move. `1 - exp(-h/tau)` rounds to 0 there, which once made the position
+/// follow the command with no lag at all (c h per sub-step) while the rate stayed 0.
+#[test]
+fn a_huge_lag_does_not_move_the_arm() {
+    let arm = rst_testkit::k1607();
+    let q0 = rst_testkit::k1607_center_q();
+    let c = 0.2;
+    for tau in [1e15, 1e17, 1e300] {
+        let mut sim = ArmSim::new(&arm, &lag_only(tau, 1e-3), &q0, 0, 0).unwrap();
+        let outs = drive(&mut sim, &cmd(&[c, 0.0, 0.0, 0.0, 0.0, 0.0, -c]), 0.08, 100);
+        let last = outs.last().unwrap();
+        // exactly: q - q0 = c (t - tau (1 - e^{-t/tau})) ~ c t^2 / (2 tau) < 1e-14 rad
+        assert!(
+            (last.actual.q[0] - q0[0]).abs() < 1e-12,
+            "tau {tau}: {}",
+            last.actual.q[0] - q0[0]
+        );
+        assert!((last.actual.q[6] - q0[6]).abs() < 1e-12, "tau {tau}");
+        assert!(last.actual.qd[0].abs() < 1e-12, "tau {tau}");
+    }
+}
+
+/// A long lag that double precision still resolves follows the exact response closely:
+/// tau = 1e6 s, where `1 - exp(-h/tau)` (h/tau = 1e-9) keeps only 7 correct digits and the
+/// position error of 1e-10 rad per sub-step added up to 2 % of the motion after 8 s.
+#[test]
+fn a_long_lag_follows_the_exact_response() {
+    let arm = rst_testkit::k1607();
+    let q0 = rst_testkit::k1607_center_q();
+    let (tau, c) = (1e6, 0.2);
+    let mut sim = ArmSim::new(&arm, &lag_only(tau, 1e-3), &q0, 0, 0).unwrap();
+    let outs = drive(
+        &mut sim,
+        &cmd(&[c, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
+        0.08,
+        100,
+    );
+    let t: f64 = 8.0;
+    // c (t - tau (1 - e^{-t/tau})) = c tau (x + expm1(-x)) with x = t / tau, by its series
+    let x = t / tau;
+    let exact = c * tau * (x * x / 2.0 - x * x * x / 6.0);
+    let moved = outs.last().unwrap().actual.q[0] - q0[0];
+    assert_relative_eq!(moved, exact, max_relative = 1e-6);
+}
+
 /// The rate limit clips the command (flagged); the actual rate never exceeds it.
 #[test]
 fn rate_limit_clips_and_is_flagged() {

@@ -135,7 +135,11 @@ impl ExecConfig {
         if ticks > u64::MAX as f64 / 2.0 {
             return Err(ExecError::Config {
                 field: "duration_s".into(),
-                reason: format!("{duration_s} s at {rate_hz} Hz is too many ticks"),
+                reason: format!(
+                    "{} s at {} Hz is too many ticks",
+                    rst_core::fmt::short(duration_s),
+                    rst_core::fmt::short(rate_hz)
+                ),
             });
         }
         Ok((ticks as u64).max(1))

@@ -2,7 +2,9 @@
 
 use crate::params::Params;
 use crate::svd::TaskSvd;
-use rst_core::{Diagnostics, JointCommand, Module, ModuleError, Resolver, ResolverInput, Tick};
+use rst_core::{
+    Diagnostics, JointCommand, Module, ModuleError, Resolver, ResolverInput, TaskCommand, Tick,
+};
 use rst_kinematics::ArmModel;
 use rst_resolve::shared::{Outcome, StepFrame, Tolerances};
 
@@ -68,6 +70,8 @@ impl Resolver for Dls {
         input: &ResolverInput<'_>,
         out: &mut JointCommand,
     ) -> Result<(), ModuleError> {
+        let mut clamped = TaskCommand::default();
+        let input = &rst_resolve::shared::clamp_twist(input, &mut clamped);
         if !self.frame.begin(input, out)? {
             return Ok(());
         }

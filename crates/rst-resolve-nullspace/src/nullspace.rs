@@ -2,7 +2,9 @@
 
 use crate::params::{CenterWeights, Params};
 use nalgebra::{DVector, Vector6};
-use rst_core::{Diagnostics, JointCommand, Module, ModuleError, Resolver, ResolverInput, Tick};
+use rst_core::{
+    Diagnostics, JointCommand, Module, ModuleError, Resolver, ResolverInput, TaskCommand, Tick,
+};
 use rst_kinematics::ArmModel;
 use rst_resolve::shared::{Outcome, StepFrame, Tolerances};
 use rst_resolve::solver::SolveInput;
@@ -114,6 +116,8 @@ impl Resolver for Nullspace {
         input: &ResolverInput<'_>,
         out: &mut JointCommand,
     ) -> Result<(), ModuleError> {
+        let mut clamped = TaskCommand::default();
+        let input = &rst_resolve::shared::clamp_twist(input, &mut clamped);
         if !self.frame.begin(input, out)? {
             return Ok(());
         }

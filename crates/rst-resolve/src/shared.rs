@@ -213,6 +213,31 @@ pub fn check_sizes(dof: usize, state: &JointState, out: &JointCommand) -> Result
     Ok(())
 }
 
+/// The largest twist component a resolver solves with \[m/s, rad/s\]. A larger one, far
+/// beyond any arm (where the squares in a solve overflow: a jog at 1e308 m/s once gave zero
+/// rates), is scaled down to it, its direction kept: the rates end at the rate limits either
+/// way ([`scale_to_rate_limits`]).
+pub const MAX_TWIST: f64 = 1e100;
+
+/// `input` with its twist scaled down to [`MAX_TWIST`] when a component exceeds it (a copy in
+/// `scratch`, on the caller's stack: no allocation), else `input` itself. A non-finite twist is
+/// left for [`StepFrame::begin`] to refuse.
+pub fn clamp_twist<'a>(
+    input: &ResolverInput<'a>,
+    scratch: &'a mut TaskCommand,
+) -> ResolverInput<'a> {
+    let largest = input.command.twist_por_in_base.amax();
+    if !(largest.is_finite() && largest > MAX_TWIST) {
+        return *input;
+    }
+    scratch.clone_from(input.command);
+    scratch.twist_por_in_base *= MAX_TWIST / largest;
+    ResolverInput {
+        command: scratch,
+        ..*input
+    }
+}
+
 /// True when the commanded twist and the sensed joint angles are all finite.
 pub fn inputs_finite(cmd: &TaskCommand, state: &JointState) -> bool {
     cmd.twist_por_in_base.iter().all(|v| v.is_finite()) && state.q.iter().all(|v| v.is_finite())

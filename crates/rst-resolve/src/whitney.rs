@@ -4,7 +4,9 @@ use crate::params::Params;
 use crate::shared::{Outcome, StepFrame};
 use crate::solver::{SolveInput, WeightedSolver};
 use crate::weighting::WeightState;
-use rst_core::{Diagnostics, JointCommand, Module, ModuleError, Resolver, ResolverInput, Tick};
+use rst_core::{
+    Diagnostics, JointCommand, Module, ModuleError, Resolver, ResolverInput, TaskCommand, Tick,
+};
 use rst_kinematics::ArmModel;
 
 /// Whitney's weighted resolved-rate law (Bailey, Quiocho and Cleghorn, Eq. 8):
@@ -72,6 +74,8 @@ impl Resolver for Whitney {
         input: &ResolverInput<'_>,
         out: &mut JointCommand,
     ) -> Result<(), ModuleError> {
+        let mut clamped = TaskCommand::default();
+        let input = &crate::shared::clamp_twist(input, &mut clamped);
         if !self.frame.begin(input, out)? {
             return Ok(());
         }

@@ -8,6 +8,7 @@ mod bundled_arms;
 mod cli;
 mod cycle_counts;
 mod golden;
+mod hostile_input;
 mod inspect_twist;
 mod run_bad_scenarios;
 mod run_failures;

@@ -1,10 +1,11 @@
-//! Failures stop a run cleanly (issue 5, acceptance 4): a module that returns an error, one
-//! that panics, one that outputs NaN, SIGINT, an unwritable output, a writer that fails after N
-//! bytes, and SIGKILL. Each gives its documented exit code (`docs/cli.md`: 4 module failure,
-//! 5 write failure, 130 interrupted) and a message that says what happened, and leaves an
-//! MCAP file that holds the cycles before the failure: closed with its summary where the
-//! process survives, readable after `rst-sim recover` otherwise. The cycles kept are always a
-//! prefix of the full run's, bit for bit.
+//! Failures stop a run cleanly (issue 5, acceptance 4; issue 19): a module that returns an
+//! error, one that panics, one that outputs NaN, SIGINT, SIGTERM and SIGHUP, an unwritable
+//! output, a writer that fails after N bytes, and SIGKILL. Each gives its documented exit code
+//! (`docs/cli.md`: 4 module failure, 5 write failure, 130 SIGINT, 143 SIGTERM, 129 SIGHUP) and a
+//! message that says what happened, and leaves an MCAP file that holds the cycles before the
+//! failure: closed with its summary where the process survives, readable after `rst-sim
+//! recover` otherwise (under its partial name, `OUT.mcap.partial`, with an earlier `OUT.mcap`
+//! untouched). The cycles kept are always a prefix of the full run's, bit for bit.
 
 // The helpers below are test code too (clippy's allow-unwrap-in-tests covers only #[test] fns).
 #![allow(clippy::unwrap_used)]
@@ -13,6 +14,7 @@ use crate::run_support;
 
 use run_support::*;
 use std::path::Path;
+use std::process::{Command, Stdio};
 use std::time::Duration;
 
 const DUAL_ARM: &str = "scenarios/dual_arm.ron";
@@ -105,29 +107,82 @@ fn a_nan_output_exits_4_and_closes_the_file_with_its_summary() {
     module_fault("nan", "output `qd` is not finite");
 }
 
-#[test]
-fn sigint_exits_130_and_closes_the_file_with_its_summary() {
+/// Interrupt a real-time run of the dual-arm scenario with `sig` after about 1 s: exit `code`,
+/// a message naming the signal, and the file closed with its summary under its final name,
+/// holding a prefix of the full run.
+fn signal_closes_the_file_with_its_summary(sig: &str, code: i32) {
     let dir = tempdir();
     let full = full_run(dir.path());
-    let out = dir.path().join("sigint.mcap");
+    let out = dir.path().join(format!("{sig}.mcap"));
     let log = dir.path().join("ticks.log");
     // real time: the 40 s scenario would take 17 s to arrive; interrupt it after about 1 s
     let child = spawn(&[DUAL_ARM, "-o", arg(&out), "--realtime"], Some(&log));
     wait_for_ticks(&log, 12);
-    signal(&child, "INT");
+    signal(&child, sig);
     let run = finish(child);
-    assert_eq!(run.code, Some(130), "stderr:\n{}", run.stderr);
+    assert_eq!(run.code, Some(code), "stderr:\n{}", run.stderr);
     let line = error_line(&run.stderr);
+    assert!(line.contains(&format!("SIG{sig}: ")), "{line}");
     assert!(line.contains("run cancelled before tick"), "{line}");
     assert!(line.contains("closed with its summary"), "{line}");
+    assert!(!rst_sim::run::partial_path(&out).exists());
     let bytes = std::fs::read(&out).unwrap();
     let summary = run_summary(&bytes).expect("closed with the run summary");
+    assert!(mcap::Summary::read(&bytes).unwrap().is_some());
     let ticks = summary["ticks"].as_u64().unwrap();
     // about a second of real time at 12.5 Hz, far from the 210 cycles of the whole run
-    assert!((12..=100).contains(&ticks), "{ticks} cycles before SIGINT");
+    assert!(
+        (12..=100).contains(&ticks),
+        "{ticks} cycles before SIG{sig}"
+    );
     assert!(line.contains(&format!("before tick {ticks}")), "{line}");
     assert!(line.contains(&format!("holds {ticks} cycles")), "{line}");
     assert_prefix_of_full_run(&messages(&bytes), &full, ticks);
+}
+
+#[test]
+fn sigint_exits_130_and_closes_the_file_with_its_summary() {
+    signal_closes_the_file_with_its_summary("INT", 130);
+}
+
+#[test]
+fn sigterm_exits_143_and_closes_the_file_with_its_summary() {
+    // what `kill`, `timeout`, systemd and Slurm send
+    signal_closes_the_file_with_its_summary("TERM", 143);
+}
+
+#[test]
+fn sighup_exits_129_and_closes_the_file_with_its_summary() {
+    signal_closes_the_file_with_its_summary("HUP", 129);
+}
+
+#[test]
+fn sighup_is_left_alone_under_nohup() {
+    // `nohup` starts rst-sim with SIGHUP ignored: a hang-up then does not end the run
+    if Command::new("nohup").arg("true").status().is_err() {
+        eprintln!("no `nohup` here: skipped");
+        return;
+    }
+    let dir = tempdir();
+    let out = dir.path().join("nohup.mcap");
+    let log = dir.path().join("ticks.log");
+    let mut c = Command::new("nohup");
+    c.arg(env!("CARGO_BIN_EXE_rst-sim"))
+        .args([DUAL_ARM, "-o", arg(&out), "--realtime"])
+        .current_dir(rst_testkit::workspace_root())
+        .env("RST_SIM_TICK_LOG", &log)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped());
+    let child = c.spawn().unwrap();
+    wait_for_ticks(&log, 5);
+    signal(&child, "HUP");
+    // still running half a second later, then SIGINT ends it as usual
+    let before = tick_log(&log).len();
+    std::thread::sleep(Duration::from_millis(500));
+    assert!(tick_log(&log).len() > before, "the run stopped on SIGHUP");
+    signal(&child, "INT");
+    let run = finish(child);
+    assert_eq!(run.code, Some(130), "stderr:\n{}", run.stderr);
 }
 
 /// The run cannot create its output: exit 5, a message naming the path and why, nothing
