@@ -415,7 +415,8 @@ pub(crate) fn run<'s>(
     let (node_exits, sink_exit) = std::thread::scope(|s| {
         let mut handles = Vec::with_capacity(graph.nodes.len());
         for ((g, w), outs) in graph.nodes.iter_mut().zip(node_wires).zip(initial) {
-            let name = format!("rst-{}", g.info.id.replace('/', "-"));
+            // a thread name may not hold a NUL: module ids come from users' files
+            let name = format!("rst-{}", g.info.id.replace('/', "-").replace('\0', "?"));
             let h = std::thread::Builder::new()
                 .name(name)
                 .spawn_scoped(s, move || node_stage(g, outs, w, dt_s, probe, stride));

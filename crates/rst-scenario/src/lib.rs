@@ -357,10 +357,16 @@ impl Scenario {
         let mut arms = Vec::with_capacity(file.arms.len());
         for (i, a) in file.arms.iter().enumerate() {
             let f = |name: &str| format!("arms[{i}].{name}");
-            if a.id.trim().is_empty() || a.id.contains(|c: char| c.is_whitespace() || c == '/') {
+            if a.id.trim().is_empty()
+                || a.id
+                    .contains(|c: char| c.is_whitespace() || c.is_control() || c == '/')
+            {
                 return Err(at(
                     &f("id"),
-                    format!("arm id `{}` must be non-empty, without spaces or `/`", a.id),
+                    format!(
+                        "arm id `{}` must be non-empty, without spaces, control characters or `/`",
+                        a.id.escape_debug()
+                    ),
                 ));
             }
             if let Some(j) = file.arms[..i].iter().position(|b| b.id == a.id) {

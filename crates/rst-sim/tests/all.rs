@@ -7,6 +7,7 @@ mod run_support;
 mod bundled_arms;
 mod cli;
 mod cycle_counts;
+mod fuzz;
 mod golden;
 mod hostile_input;
 mod inspect_twist;

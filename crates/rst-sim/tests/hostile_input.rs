@@ -450,3 +450,20 @@ fn every_formulation_resolves_a_huge_twist_at_the_rate_limits_in_its_direction()
         }
     }
 }
+
+#[test]
+fn an_arm_id_with_a_control_character_is_refused() {
+    // found by the fuzz test: an id holding a NUL passed validation and panicked the run
+    // (a thread name may not hold a NUL)
+    let dir = tempdir();
+    let text = edit(&base_scenario(), &[("id: \"arm1\"", "id: \"ar\\u{0}m\"")]);
+    let file = write(dir.path(), "nul.ron", &text);
+    refused_by_validate_and_run(
+        dir.path(),
+        &file,
+        &[
+            "field `arms[0].id`",
+            "without spaces, control characters or `/`",
+        ],
+    );
+}
