@@ -51,8 +51,9 @@ use std::io::Write;
 use std::process::ExitCode;
 
 /// The process exit code for an error returned by [`execute`]: the code of a
-/// [`run::RunFailure`] (3 not arrived, 4 module failure, 5 write failure, 6 overrun, 130
-/// interrupted), 2 for a [`UsageError`] anywhere in its chain, 1 otherwise.
+/// [`run::RunFailure`] (3 not arrived, 4 module failure, 5 write failure, 6 overrun; 129, 130
+/// and 143 ended by SIGHUP, SIGINT, SIGTERM), 2 for a [`UsageError`] anywhere in its chain, 1
+/// otherwise.
 pub fn exit_code(e: &anyhow::Error) -> u8 {
     if let Some(f) = e.chain().find_map(|c| c.downcast_ref::<run::RunFailure>()) {
         f.kind.code()

@@ -3,7 +3,7 @@
 //! Exit codes (`docs/cli.md`): 0 success; 1 a failure (a file that does not validate, a model
 //! that does not load); 2 invalid input (bad arguments, an invalid scenario); 3 a run in which
 //! some arm stalled or did not arrive; 4 a module failure; 5 a write failure; 6 a real-time
-//! overrun with the `Abort` policy; 130 interrupted (SIGINT).
+//! overrun with the `Abort` policy; 129 SIGHUP, 130 SIGINT, 143 SIGTERM.
 //!
 //! Logs: `RUST_LOG` selects tracing output on stderr by target and level, comma separated
 //! (`RUST_LOG=debug`, `RUST_LOG=rst_exec=debug,warn`); the default shows warnings and errors.

@@ -205,7 +205,7 @@ fn mutate_bytes(rng: &mut Rng, text: &str) -> String {
                 b.remove(at);
             }
             3 => {
-                let open = *rng.pick(&[b'(', b'[', b'{']);
+                let open = *rng.pick(b"([{");
                 let n = *rng.pick(&[10, 63, 64, 65, 200, 5000]);
                 b.splice(at..at, std::iter::repeat_n(open, n));
             }
