@@ -103,7 +103,10 @@ fn non_negative(field: &str, v: f64) -> Result<(), ModuleError> {
     if v.is_finite() && v >= 0.0 {
         Ok(())
     } else {
-        Err(invalid(field, format!("must be finite and >= 0, got {v}")))
+        Err(invalid(
+            field,
+            format!("must be finite and >= 0, got {}", rst_core::fmt::short(v)),
+        ))
     }
 }
 
@@ -169,7 +172,8 @@ impl Params {
                     "quantization_rad",
                     format!(
                         "quantization step must be > 0 (set `quantize: false` to turn \
-                         quantization off), got {q}"
+                         quantization off), got {}",
+                        rst_core::fmt::short(q)
                     ),
                 ));
             }
@@ -187,7 +191,7 @@ impl Params {
         if !(p.is_finite() && (0.0..1.0).contains(&p)) {
             return Err(invalid(
                 "dropout_probability",
-                format!("must be in [0, 1), got {p}"),
+                format!("must be in [0, 1), got {}", rst_core::fmt::short(p)),
             ));
         }
         Ok(())

@@ -165,7 +165,7 @@ impl Motion {
         if !(f.is_finite() && f > 0.0 && f <= 1.0) {
             return Err(invalid(
                 "approach_fraction",
-                format!("must be in (0, 1], got {f}"),
+                format!("must be in (0, 1], got {}", rst_core::fmt::short(f)),
             ));
         }
         Ok(())

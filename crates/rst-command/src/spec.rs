@@ -77,7 +77,10 @@ pub(crate) fn positive(field: &str, v: f64) -> Result<(), ModuleError> {
     if v.is_finite() && v > 0.0 {
         Ok(())
     } else {
-        Err(invalid(field, format!("must be finite and > 0, got {v}")))
+        Err(invalid(
+            field,
+            format!("must be finite and > 0, got {}", rst_core::fmt::short(v)),
+        ))
     }
 }
 

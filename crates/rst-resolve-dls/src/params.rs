@@ -56,7 +56,10 @@ impl Params {
             } else {
                 Err(invalid(
                     field,
-                    format!("must be finite and >= {min}, got {v}"),
+                    format!(
+                        "must be finite and >= {min}, got {}",
+                        rst_core::fmt::short(v)
+                    ),
                 ))
             }
         };
@@ -65,19 +68,28 @@ impl Params {
         if self.rank_tolerance >= 1.0 {
             return Err(invalid(
                 "rank_tolerance",
-                format!("must be below 1, got {}", self.rank_tolerance),
+                format!(
+                    "must be below 1, got {}",
+                    rst_core::fmt::short(self.rank_tolerance)
+                ),
             ));
         }
         if !(self.condition_warning.is_finite() && self.condition_warning > 1.0) {
             return Err(invalid(
                 "condition_warning",
-                format!("must be finite and > 1, got {}", self.condition_warning),
+                format!(
+                    "must be finite and > 1, got {}",
+                    rst_core::fmt::short(self.condition_warning)
+                ),
             ));
         }
         if !(self.residual_tolerance.is_finite() && self.residual_tolerance > 0.0) {
             return Err(invalid(
                 "residual_tolerance",
-                format!("must be finite and > 0, got {}", self.residual_tolerance),
+                format!(
+                    "must be finite and > 0, got {}",
+                    rst_core::fmt::short(self.residual_tolerance)
+                ),
             ));
         }
         finite_at_least("stop_tolerance_rad", self.stop_tolerance_rad, 0.0)?;

@@ -129,8 +129,9 @@ pub(crate) fn check_min(field: &str, v: f64, min: f64, strict: bool) -> Result<(
         Err(invalid(
             field,
             format!(
-                "must be finite and {} {min}, got {v}",
-                if strict { ">" } else { ">=" }
+                "must be finite and {} {min}, got {}",
+                if strict { ">" } else { ">=" },
+                rst_core::fmt::short(v)
             ),
         ))
     }

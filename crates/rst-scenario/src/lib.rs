@@ -347,7 +347,10 @@ impl Scenario {
         if !(file.record.chunk_ms.is_finite() && file.record.chunk_ms > 0.0) {
             return Err(at(
                 "record.chunk_ms",
-                format!("chunk length must be > 0 ms, got {}", file.record.chunk_ms),
+                format!(
+                    "chunk length must be > 0 ms, got {}",
+                    rst_core::fmt::short(file.record.chunk_ms)
+                ),
             ));
         }
         if file.arms.is_empty() {

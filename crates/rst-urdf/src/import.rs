@@ -434,14 +434,17 @@ pub fn import_urdf_str(
     if !(stops.is_finite() && stops > 0.0) {
         return Err(UrdfError::Option {
             field: "continuous_stops_deg".into(),
-            message: format!("must be finite and > 0, got {stops}"),
+            message: format!(
+                "must be finite and > 0, got {}",
+                rst_core::fmt::short(stops)
+            ),
         });
     }
     if let Some(r) = options.default_rate_limit_deg_s {
         if !(r.is_finite() && r > 0.0) {
             return Err(UrdfError::Option {
                 field: "default_rate_limit_deg_s".into(),
-                message: format!("must be finite and > 0, got {r}"),
+                message: format!("must be finite and > 0, got {}", rst_core::fmt::short(r)),
             });
         }
     }

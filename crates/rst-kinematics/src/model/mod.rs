@@ -8,6 +8,7 @@ pub use spec::{ArmSpec, AxisRow, DhRow, Geometry, JointSpec, MotorSpec, SensorSp
 use crate::KinematicsError;
 use nalgebra::{Isometry3, Translation3, Unit, UnitQuaternion, Vector3};
 use ron_path::ron_error_with_path;
+use rst_core::fmt::short;
 use rst_core::limits;
 use rst_core::source::{self, SourceError};
 use std::path::Path;
@@ -183,7 +184,10 @@ impl ArmModel {
                 issue(f("name"), format!("duplicate joint name `{}`", j.name));
             }
             if j.sign.is_finite() && j.sign != 1.0 && j.sign != -1.0 {
-                issue(f("sign"), format!("sign must be 1 or -1, got {}", j.sign));
+                issue(
+                    f("sign"),
+                    format!("sign must be 1 or -1, got {}", rst_core::fmt::short(j.sign)),
+                );
             }
             let center = j.center_deg.unwrap_or(0.5 * (j.low_deg + j.high_deg));
             if values_finite {
@@ -192,34 +196,43 @@ impl ArmModel {
                         f("low_deg"),
                         format!(
                             "low hardstop {} deg is not below high hardstop {} deg",
-                            j.low_deg, j.high_deg
+                            short(j.low_deg),
+                            short(j.high_deg)
                         ),
                     );
                 } else if center < j.low_deg || center > j.high_deg {
                     issue(
                         f("center_deg"),
                         format!(
-                            "center {center} deg is not within the hardstops [{}, {}] deg",
-                            j.low_deg, j.high_deg
+                            "center {} deg is not within the hardstops [{}, {}] deg",
+                            short(center),
+                            short(j.low_deg),
+                            short(j.high_deg)
                         ),
                     );
                 }
                 if j.rate_limit_deg_s <= 0.0 {
                     issue(
                         f("rate_limit_deg_s"),
-                        format!("rate limit must be > 0, got {}", j.rate_limit_deg_s),
+                        format!(
+                            "rate limit must be > 0, got {}",
+                            rst_core::fmt::short(j.rate_limit_deg_s)
+                        ),
                     );
                 }
                 if let Some(a) = j.accel_limit_deg_s2.filter(|a| *a <= 0.0) {
                     issue(
                         f("accel_limit_deg_s2"),
-                        format!("acceleration limit must be > 0, got {a}"),
+                        format!(
+                            "acceleration limit must be > 0, got {}",
+                            rst_core::fmt::short(a)
+                        ),
                     );
                 }
                 if let Some(inertia) = j.inertia_kg_m2.filter(|m| *m <= 0.0) {
                     issue(
                         f("inertia_kg_m2"),
-                        format!("inertia must be > 0, got {inertia}"),
+                        format!("inertia must be > 0, got {}", rst_core::fmt::short(inertia)),
                     );
                 }
             }
@@ -314,7 +327,7 @@ impl ArmModel {
                 "motor.time_constant_ms".into(),
                 format!(
                     "time constant must be finite and >= 0, got {}",
-                    m.time_constant_ms
+                    rst_core::fmt::short(m.time_constant_ms)
                 ),
             );
         }
@@ -327,7 +340,10 @@ impl ArmModel {
             if let Err(m) = limits::angle_deg(v) {
                 issue(name.into(), m);
             } else if nonneg && v < 0.0 {
-                issue(name.into(), format!("must be >= 0, got {v}"));
+                issue(
+                    name.into(),
+                    format!("must be >= 0, got {}", rst_core::fmt::short(v)),
+                );
             }
         }
         if !issues.is_empty() {
