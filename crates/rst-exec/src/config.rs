@@ -23,6 +23,7 @@ pub enum Pacing {
 ///
 /// A scenario's `overrun_policy` spells it `Warn`, `Skip` or `Abort` (serde).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "arbitrary", derive(arbitrary::Arbitrary))]
 pub enum OverrunPolicy {
     /// Keep the original schedule (cycle `k` is due at `t0 + k * dt`); a late cycle is followed
     /// at once by the next one, without waiting, until the run is back on schedule. Each overrun

@@ -34,6 +34,7 @@ pub struct RecorderSetup {
 /// feature `clap`, the command line's `--encoding` spells it `json` or `protobuf`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
+#[cfg_attr(feature = "arbitrary", derive(arbitrary::Arbitrary))]
 pub enum Encoding {
     /// JSON with a JSON schema (default): human-readable payloads; non-finite numbers become
     /// `null`.
@@ -61,6 +62,7 @@ pub enum Encoding {
 /// feature `clap`, the command line's `--compression` spells it `zstd`, `lz4` or `none`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
+#[cfg_attr(feature = "arbitrary", derive(arbitrary::Arbitrary))]
 pub enum Compression {
     /// zstd at [`RecorderOptions::zstd_level`] (default): the smallest files.
     #[default]

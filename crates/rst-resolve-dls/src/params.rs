@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 /// damped law with `damping: 0.05` and `Dls(damping: 0)` the pseudoinverse.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
+#[cfg_attr(feature = "arbitrary", derive(arbitrary::Arbitrary))]
 pub struct Params {
     /// Damping factor `lambda` >= 0, in the units of the Jacobian's singular values (m/rad on
     /// linear rows, 1 on angular rows); every singular value `sigma` is inverted as

@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 /// Per-joint weights `w_i` of the joint-centering criterion `H(q) = 1/2 sum_i w_i (q_i - c_i)^2`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
+#[cfg_attr(feature = "arbitrary", derive(arbitrary::Arbitrary))]
 pub enum CenterWeights {
     /// `w_i = 1`: every radian off center counts the same.
     Unity,
@@ -21,6 +22,7 @@ pub enum CenterWeights {
 /// Parameters of [`crate::Nullspace`]. Every field has a default.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
+#[cfg_attr(feature = "arbitrary", derive(arbitrary::Arbitrary))]
 pub struct Params {
     /// Gain `k` of the gradient step `z = -k grad H` [1/s], >= 0 (0 = plain pseudoinverse);
     /// with unit weights a joint alone would approach its center with time constant `1/k`.

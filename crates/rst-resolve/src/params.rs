@@ -10,6 +10,7 @@ use serde::{Deserialize, Serialize};
 /// `JointLimit()`, `JointLimit(max_weight: 1e8)`, `Inertia`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
+#[cfg_attr(feature = "arbitrary", derive(arbitrary::Arbitrary))]
 pub enum Weighting {
     /// `A = I`: the Moore-Penrose (minimum-norm) solution; the paper's Run 1.
     #[default]
@@ -67,6 +68,7 @@ impl Weighting {
 /// the paper's Run 2.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
+#[cfg_attr(feature = "arbitrary", derive(arbitrary::Arbitrary))]
 pub struct Params {
     /// The weighting scheme of `A`; default `Unity`.
     pub weights: Weighting,

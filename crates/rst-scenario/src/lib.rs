@@ -21,6 +21,7 @@ use std::path::{Path, PathBuf};
 /// A pose as written in files: position \[m\] and roll-pitch-yaw \[deg\] (fixed X, Y, Z).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
+#[cfg_attr(feature = "arbitrary", derive(arbitrary::Arbitrary))]
 pub struct PoseFile {
     /// Position \[m\].
     #[serde(default)]
@@ -57,6 +58,7 @@ impl PoseFile {
 /// Recording options as written in the scenario.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[cfg_attr(feature = "arbitrary", derive(arbitrary::Arbitrary))]
 pub struct RecordFile {
     /// Output MCAP path, relative to the working directory (default `runs/<name>.mcap`).
     #[serde(default)]
@@ -102,6 +104,7 @@ fn default_rate() -> f64 {
 /// One arm as written in the scenario.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[cfg_attr(feature = "arbitrary", derive(arbitrary::Arbitrary))]
 pub struct ArmFile {
     /// Arm id, unique in the scenario; prefixes its MCAP topics and frames.
     pub id: String,
@@ -132,6 +135,7 @@ pub struct ArmFile {
 /// A scenario file as written (degrees, milliseconds). [`Scenario::load`] checks and converts it.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[cfg_attr(feature = "arbitrary", derive(arbitrary::Arbitrary))]
 pub struct ScenarioFile {
     /// Scenario name (default output file `runs/<name>.mcap`).
     pub name: String,

@@ -119,6 +119,7 @@ fn module_error_as_written(e: ModuleError) -> BuildError {
 
 /// The frame a goal is written in.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[cfg_attr(feature = "arbitrary", derive(arbitrary::Arbitrary))]
 pub enum GoalFrame {
     /// The arm's base frame.
     #[default]
@@ -130,6 +131,7 @@ pub enum GoalFrame {
 /// A goal pose as written: absolute, or relative to the POR's initial pose.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[cfg_attr(feature = "arbitrary", derive(arbitrary::Arbitrary))]
 pub struct GoalPose {
     /// Position \[m\] (with `relative`, the displacement from the initial POR position).
     #[serde(default)]
@@ -186,6 +188,7 @@ impl GoalPose {
 /// Defaults are those of `rst_command::goal::Params`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[cfg_attr(feature = "arbitrary", derive(arbitrary::Arbitrary))]
 pub struct GoalFile {
     /// The goal (`GoalOriented` only).
     #[serde(default)]
@@ -225,6 +228,7 @@ pub struct GoalFile {
 /// A constant twist, file units.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[cfg_attr(feature = "arbitrary", derive(arbitrary::Arbitrary))]
 pub struct JogFile {
     /// Linear velocity of the POR in `base` \[m/s\].
     #[serde(default)]
@@ -240,6 +244,7 @@ pub struct JogFile {
 /// A twist stream from a CSV file (see `rst_command::stream`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[cfg_attr(feature = "arbitrary", derive(arbitrary::Arbitrary))]
 pub struct TwistFileConfig {
     /// CSV path, relative to the scenario file's folder.
     pub path: String,
@@ -247,6 +252,7 @@ pub struct TwistFileConfig {
 
 /// The command source of an arm.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "arbitrary", derive(arbitrary::Arbitrary))]
 pub enum CommandConfig {
     /// Goal-oriented commands to one goal (paper Eqs. 9 and 10).
     GoalOriented(GoalFile),
@@ -438,6 +444,7 @@ pub fn build_command(setup: &ArmSetup, dir: &Path) -> Result<Box<dyn CommandSour
 
 /// The redundancy resolution of an arm.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "arbitrary", derive(arbitrary::Arbitrary))]
 pub enum ResolverConfig {
     /// Whitney's weighted law, paper Eq. 8, with the paper's weighting schemes.
     Whitney(rst_resolve::Params),
@@ -489,6 +496,7 @@ pub fn build_resolver(setup: &ArmSetup) -> Result<Box<dyn Resolver>, BuildError>
 /// `motor` and `sensor` defaults or `rst_arm_sim::Params`'s.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
+#[cfg_attr(feature = "arbitrary", derive(arbitrary::Arbitrary))]
 pub struct SimulatedFile {
     /// Motor lag time constant \[ms\], >= 0.
     #[serde(default)]
@@ -530,6 +538,7 @@ pub struct SimulatedFile {
 
 /// The arm of a scenario.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "arbitrary", derive(arbitrary::Arbitrary))]
 pub enum PlantConfig {
     /// The simulated arm with motor lag, limits and sensor corruption.
     Simulated(SimulatedFile),

@@ -3,9 +3,14 @@
 //! (a watchdog), bounded memory, and **validate accepts => the run starts** and runs its first
 //! cycles without a module error.
 //!
-//! Two mutators over the bundled scenarios and arm models (`scenarios/*.ron`,
+//! Three mutators over the bundled scenarios and arm models (`scenarios/*.ron`,
 //! `scenarios/arms/*.ron`):
-//! - structure-aware: the RON text is split into tokens (numbers, names, strings, brackets) and
+//! - typed: the file is read into its Rust type (`ScenarioFile`, `ArmSpec`) and a part of it
+//!   (the rate and duration, an arm's command, resolver, plant, pose, angles or URDF options,
+//!   the recording, a model's geometry, joints, motor or sensor, or the whole file) is replaced
+//!   by an `arbitrary` value of its type (every f64 bit pattern, any string, any length), then
+//!   written back as RON;
+//! - structure-aware text: the RON text is split into tokens (numbers, names, strings, brackets) and
 //!   one to four tokens are replaced by values of the same kind chosen to hurt (1e308, -0, NaN,
 //!   inf, 1e-308, 2^64, a name from elsewhere in the file, a path to a folder or `/dev/zero`),
 //!   or a field or element is dropped or doubled: inputs that still parse and reach the checks;
@@ -215,8 +220,63 @@ fn mutate_bytes(rng: &mut Rng, text: &str) -> String {
     String::from_utf8_lossy(&b).into_owned()
 }
 
-/// What one case found wrong, if anything.
-fn check_case(path: &Path, text: &str) -> Result<(), String> {
+/// Random bytes for `arbitrary`.
+fn entropy(rng: &mut Rng) -> Vec<u8> {
+    let n = *rng.pick(&[8, 64, 512, 4096]);
+    (0..n).map(|_| rng.next() as u8).collect()
+}
+
+/// RON as the loaders read it (newtype variants unwrapped, `Some` implicit).
+fn to_ron<T: serde::Serialize>(value: &T) -> String {
+    rst_core::source::ron_options()
+        .to_string_pretty(value, ron::ser::PrettyConfig::default())
+        .unwrap()
+}
+
+/// One typed mutation: `text` read as its file type, a part replaced by an arbitrary value.
+/// `None` when `text` is not a scenario or model (the caller falls back to the text mutators).
+fn mutate_typed(rng: &mut Rng, path: &Path, text: &str) -> Option<String> {
+    use arbitrary::Arbitrary;
+    use rst_scenario::ScenarioFile;
+    let bytes = entropy(rng);
+    let mut u = arbitrary::Unstructured::new(&bytes);
+    if rst_sim::validate::classify(text) == rst_sim::validate::FileKind::Model {
+        let mut spec: rst_kinematics::ArmSpec = rst_core::source::from_ron_str("m", text).ok()?;
+        match rng.below(6) {
+            0 => spec.geometry = Arbitrary::arbitrary(&mut u).ok()?,
+            1 => spec.joints = Arbitrary::arbitrary(&mut u).ok()?,
+            2 => spec.motor = Arbitrary::arbitrary(&mut u).ok()?,
+            3 => spec.sensor = Arbitrary::arbitrary(&mut u).ok()?,
+            4 => spec.por_offset_m = Arbitrary::arbitrary(&mut u).ok()?,
+            _ => spec = Arbitrary::arbitrary(&mut u).ok()?,
+        }
+        return Some(to_ron(&spec));
+    }
+    let mut s: ScenarioFile =
+        rst_core::source::from_ron_str(&path.display().to_string(), text).ok()?;
+    let i = rng.below(s.arms.len());
+    let arm = &mut s.arms[i];
+    match rng.below(11) {
+        0 => {
+            s.rate_hz = Arbitrary::arbitrary(&mut u).ok()?;
+            s.duration_s = Arbitrary::arbitrary(&mut u).ok()?;
+        }
+        1 => arm.command = Arbitrary::arbitrary(&mut u).ok()?,
+        2 => arm.resolver = Arbitrary::arbitrary(&mut u).ok()?,
+        3 => arm.plant = Arbitrary::arbitrary(&mut u).ok()?,
+        4 => arm.world_from_base = Arbitrary::arbitrary(&mut u).ok()?,
+        5 => arm.q0_deg = Arbitrary::arbitrary(&mut u).ok()?,
+        6 => arm.por_offset_m = Arbitrary::arbitrary(&mut u).ok()?,
+        7 => arm.urdf = Arbitrary::arbitrary(&mut u).ok()?,
+        8 => s.record = Arbitrary::arbitrary(&mut u).ok()?,
+        9 => s.max_cycles = Arbitrary::arbitrary(&mut u).ok()?,
+        _ => s = Arbitrary::arbitrary(&mut u).ok()?,
+    }
+    Some(to_ron(&s))
+}
+
+/// What one case found wrong, if anything; else whether it ran (a scenario that validated).
+fn check_case(path: &Path, text: &str) -> Result<bool, String> {
     let urdf = rst_urdf::UrdfOptions::default();
     let errors = rst_sim::validate::validate_text(path, text, &urdf);
     for e in &errors {
@@ -227,7 +287,7 @@ fn check_case(path: &Path, text: &str) -> Result<(), String> {
     if !errors.is_empty()
         || rst_sim::validate::classify(text) != rst_sim::validate::FileKind::Scenario
     {
-        return Ok(());
+        return Ok(false);
     }
     // validate accepted a scenario: the run starts and its first cycles run
     let scenario = rst_scenario::Scenario::from_str(path, text)
@@ -241,7 +301,7 @@ fn check_case(path: &Path, text: &str) -> Result<(), String> {
         .map_err(|e| format!("validate accepted, the run did not start: {e:#}"))?;
     match result.error {
         Some(e) => Err(format!("validate accepted, the run failed: {e}")),
-        None => Ok(()),
+        None => Ok(true),
     }
 }
 
@@ -278,14 +338,17 @@ fn peak_memory() -> Option<u64> {
 }
 
 /// Fuzz from `seed` until `cases` cases or `budget` have passed, whichever is first; a case
-/// that takes longer than `stall` counts as a hang. Returns the number of cases run.
-fn fuzz(seed: u64, cases: u64, budget: Duration) -> u64 {
+/// that takes longer than `STALL` counts as a hang. Returns the number of cases, and of those
+/// that validated and ran.
+fn fuzz(seed: u64, cases: u64, budget: Duration) -> (u64, u64) {
     const STALL: Duration = Duration::from_secs(60);
     let files = Arc::new(corpus());
     let done = Arc::new(AtomicU64::new(0));
+    let ran = Arc::new(AtomicU64::new(0));
     let current: Arc<Mutex<(PathBuf, String)>> = Arc::default();
     let worker = {
-        let (files, done, current) = (files.clone(), done.clone(), current.clone());
+        let (files, done, ran, current) =
+            (files.clone(), done.clone(), ran.clone(), current.clone());
         std::thread::spawn(move || -> Result<(), String> {
             let mut rng = Rng(seed);
             let started = Instant::now();
@@ -294,10 +357,11 @@ fn fuzz(seed: u64, cases: u64, budget: Duration) -> u64 {
                     break;
                 }
                 let (path, original) = rng.pick(&files[..]);
-                let text = if rng.below(3) == 0 {
-                    mutate_bytes(&mut rng, original)
-                } else {
-                    mutate_tokens(&mut rng, original)
+                let text = match rng.below(3) {
+                    0 => mutate_bytes(&mut rng, original),
+                    1 => mutate_typed(&mut rng, path, original)
+                        .unwrap_or_else(|| mutate_tokens(&mut rng, original)),
+                    _ => mutate_tokens(&mut rng, original),
                 };
                 *current.lock().unwrap() = (path.clone(), text.clone());
                 let outcome =
@@ -310,8 +374,12 @@ fn fuzz(seed: u64, cases: u64, budget: Duration) -> u64 {
                                 .unwrap_or_default()
                         ))
                     });
-                if let Err(what) = outcome {
-                    return Err(format!("case {k} of seed {seed}: {what}"));
+                match outcome {
+                    Err(what) => return Err(format!("case {k} of seed {seed}: {what}")),
+                    Ok(true) => {
+                        ran.fetch_add(1, Ordering::SeqCst);
+                    }
+                    Ok(false) => {}
                 }
                 done.fetch_add(1, Ordering::SeqCst);
             }
@@ -347,7 +415,7 @@ fn fuzz(seed: u64, cases: u64, budget: Duration) -> u64 {
         // the largest input is 16 MiB plus one byte; everything else is small
         assert!(peak < 2 << 30, "peak memory {peak} bytes");
     }
-    done.load(Ordering::SeqCst)
+    (done.load(Ordering::SeqCst), ran.load(Ordering::SeqCst))
 }
 
 /// Write a failing input under `target/fuzz-failures/`; return its path.
@@ -375,9 +443,36 @@ fn the_mutators_produce_what_they_promise() {
 }
 
 #[test]
+fn the_typed_mutator_writes_what_the_loaders_read() {
+    // every bundled file written back from its type reads back as the same value
+    for (path, text) in corpus() {
+        if rst_sim::validate::classify(&text) == rst_sim::validate::FileKind::Model {
+            let spec: rst_kinematics::ArmSpec = rst_core::source::from_ron_str("m", &text).unwrap();
+            let again: rst_kinematics::ArmSpec =
+                rst_core::source::from_ron_str("m", &to_ron(&spec)).unwrap();
+            assert_eq!(spec, again, "{}", path.display());
+        } else {
+            let s: rst_scenario::ScenarioFile = rst_core::source::from_ron_str("s", &text).unwrap();
+            let again: rst_scenario::ScenarioFile =
+                rst_core::source::from_ron_str("s", &to_ron(&s)).unwrap();
+            assert_eq!(s, again, "{}", path.display());
+        }
+    }
+    let mut rng = Rng(3);
+    let (path, text) = &corpus()[0];
+    let typed = (0..50)
+        .filter_map(|_| mutate_typed(&mut rng, path, text))
+        .filter(|t| t != text)
+        .count();
+    assert!(typed > 25, "{typed} of 50 typed mutations");
+}
+
+#[test]
 fn a_few_hundred_cases() {
-    let n = fuzz(19, 300, Duration::from_secs(600));
+    let (n, ran) = fuzz(19, 300, Duration::from_secs(600));
     assert_eq!(n, 300);
+    // the mutators reach the run, not only the parser
+    assert!(ran >= 10, "{ran} of 300 cases validated and ran");
 }
 
 #[test]
@@ -396,7 +491,7 @@ fn for_a_while() {
                 .map_or(0, |d| d.as_nanos() as u64)
         });
     eprintln!("fuzzing for {secs} s from seed {seed} (RST_FUZZ_SEED={seed} repeats it)");
-    let n = fuzz(seed, u64::MAX, Duration::from_secs(secs));
-    eprintln!("{n} cases, none failed");
+    let (n, ran) = fuzz(seed, u64::MAX, Duration::from_secs(secs));
+    eprintln!("{n} cases, none failed; {ran} of them validated and ran their first cycles");
     assert!(n > 0);
 }

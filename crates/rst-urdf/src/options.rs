@@ -11,6 +11,7 @@ pub const CONTINUOUS_STOPS_DEG: f64 = 1080.0;
 
 /// Which of the two geometry forms of an rst model the importer writes.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "arbitrary", derive(arbitrary::Arbitrary))]
 pub enum GeometryForm {
     /// Craig's modified DH rows when every joint of the chain is DH-shaped (frames exactly
     /// as DH frames, joint axis +-z), else joint axes. DH keeps every intermediate frame.
@@ -24,6 +25,7 @@ pub enum GeometryForm {
 /// field by field ([`UrdfOptions::overridden_by`]).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[cfg_attr(feature = "arbitrary", derive(arbitrary::Arbitrary))]
 pub struct UrdfOptions {
     /// Base link of the chain; default: the URDF's only root link. Becomes the model's `base`.
     #[serde(default)]
@@ -93,6 +95,7 @@ impl UrdfOptions {
 /// ```
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[cfg_attr(feature = "arbitrary", derive(arbitrary::Arbitrary))]
 pub struct UrdfModelFile {
     /// The URDF file, relative to the RON file's folder (or absolute).
     pub urdf: String,

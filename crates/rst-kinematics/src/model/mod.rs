@@ -96,6 +96,8 @@ impl ArmModel {
     /// error is a [`KinematicsError::Source`] naming `file`, line, column and field path. The
     /// vector of an `Err` is never empty.
     pub fn from_ron_str_all(file: &str, text: &str) -> Result<Self, Vec<KinematicsError>> {
+        source::check_nesting(file, text)
+            .map_err(|e| vec![KinematicsError::Source(Box::new(e))])?;
         let spec: ArmSpec = source::ron_options().from_str(text).map_err(|e| {
             vec![KinematicsError::Source(Box::new(ron_error_with_path(
                 file, text, &e,

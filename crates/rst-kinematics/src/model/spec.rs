@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 /// `theta_i = theta_offset + sign * q_i`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[cfg_attr(feature = "arbitrary", derive(arbitrary::Arbitrary))]
 pub struct DhRow {
     /// `a_{i-1}`: distance along `x_{i-1}` \[m\].
     pub a_m: f64,
@@ -24,6 +25,7 @@ pub struct DhRow {
 /// base frame at q = 0. Every joint frame is parallel to `base` at q = 0.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[cfg_attr(feature = "arbitrary", derive(arbitrary::Arbitrary))]
 pub struct AxisRow {
     /// Unit axis in `base` at q = 0 (normalised within 1e-6 is accepted; stored normalised).
     #[serde(deserialize_with = "triple")]
@@ -35,6 +37,7 @@ pub struct AxisRow {
 
 /// The geometry of the chain, in either of the two first-class forms.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "arbitrary", derive(arbitrary::Arbitrary))]
 pub enum Geometry {
     /// Craig's modified DH rows, one per joint.
     ModifiedDh(Vec<DhRow>),
@@ -54,6 +57,7 @@ impl Geometry {
 /// A joint as written in the model file (degrees).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[cfg_attr(feature = "arbitrary", derive(arbitrary::Arbitrary))]
 pub struct JointSpec {
     /// Joint name, unique in the arm.
     pub name: String,
@@ -84,6 +88,7 @@ fn one() -> f64 {
 /// Motor defaults of the arm, for the simulated plant (file units).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[cfg_attr(feature = "arbitrary", derive(arbitrary::Arbitrary))]
 pub struct MotorSpec {
     /// First-order lag time constant \[ms\], >= 0 (0 = no lag).
     #[serde(default)]
@@ -101,6 +106,7 @@ impl Default for MotorSpec {
 /// Sensor defaults of the arm, for the simulated plant (file units).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
+#[cfg_attr(feature = "arbitrary", derive(arbitrary::Arbitrary))]
 pub struct SensorSpec {
     /// Standard deviation of Gaussian noise on sensed joint angles \[deg\], >= 0.
     #[serde(default)]
@@ -116,6 +122,7 @@ pub struct SensorSpec {
 /// The model file, as written (degrees). [`ArmModel::from_spec`](crate::ArmModel::from_spec) checks and converts it.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[cfg_attr(feature = "arbitrary", derive(arbitrary::Arbitrary))]
 pub struct ArmSpec {
     /// Model name.
     pub name: String,
