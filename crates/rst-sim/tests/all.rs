@@ -7,6 +7,7 @@ mod run_support;
 mod bundled_arms;
 mod cli;
 mod cycle_counts;
+mod exit_codes;
 mod fuzz;
 mod golden;
 mod hostile_input;

@@ -289,7 +289,7 @@ fn validate_refuses_a_100000_deep_nesting_at_once() {
         v.stderr
     );
     let run = rst_sim(&[arg(&file), "--no-record"]);
-    assert_eq!(run.code, Some(2), "{}", run.stderr);
+    assert_eq!(run.code, Some(1), "{}", run.stderr);
     assert!(run.stderr.contains("64 levels"), "{}", run.stderr);
 }
 

@@ -190,11 +190,11 @@ fn each_bad_scenario_is_reported_at_its_line_and_column_with_the_alternatives() 
         assert_eq!(first, message, "{name}: validate's message");
         assert!(v.stderr.contains("1 of 1 files failed validation"));
 
-        // running it is an invalid-input error, exit 2, with the same message
+        // running it fails, exit 1 (as the table of docs/cli.md says), with the same message
         let r = rst_sim(&[&file, "--no-record"]);
         assert_eq!(
             r.code,
-            Some(2),
+            Some(1),
             "{name}: run exit code, stderr {}",
             r.stderr
         );

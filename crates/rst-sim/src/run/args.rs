@@ -107,7 +107,9 @@ pub fn command(args: &RunArgs, out: &mut dyn Write) -> anyhow::Result<ExitCode> 
         .ok_or_else(|| UsageError("no scenario file given".into()))?;
     let signals = Signals::install();
     let progress = !args.quiet && std::io::IsTerminal::is_terminal(&std::io::stderr());
-    let scenario = Scenario::load(path).map_err(|e| UsageError(e.to_string()))?;
+    refuse_a_model(path)?;
+    // an unreadable or invalid scenario is a failure (exit 1), as `validate` reports it
+    let scenario = Scenario::load(path).map_err(|e| anyhow::anyhow!("{e}"))?;
     let result = run(scenario, &args.options(signals.cancel_flag(), progress)?)?;
     if !args.quiet {
         print_summary(out, &result).context("writing the summary")?;
@@ -122,4 +124,23 @@ pub fn command(args: &RunArgs, out: &mut dyn Write) -> anyhow::Result<ExitCode> 
             Err(f.into())
         }
     }
+}
+
+/// A [`UsageError`] when `path` is an arm model (an rst model, a URDF, or a RON file pointing at
+/// one) rather than a scenario, naming the commands that take a model.
+fn refuse_a_model(path: &std::path::Path) -> anyhow::Result<()> {
+    let is_model = rst_urdf::is_urdf_path(path)
+        || rst_core::source::read_text(path).is_ok_and(|text| {
+            crate::validate::classify(&text) != crate::validate::FileKind::Scenario
+        });
+    if is_model {
+        return Err(UsageError(format!(
+            "{p} is an arm model, not a scenario: `rst-sim inspect {p} --q-deg \"q1,...,qn\"` \
+             shows its kinematics, `rst-sim validate {p}` checks it, and a scenario names it as an \
+             arm's `model`",
+            p = path.display()
+        ))
+        .into());
+    }
+    Ok(())
 }

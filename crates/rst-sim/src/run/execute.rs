@@ -19,8 +19,9 @@ use std::sync::Arc;
 /// Run a loaded scenario with `options`: build its modules, record (where
 /// [`RunOptions::output`] says) and run it to its end.
 ///
-/// Errors before the first cycle are returned: a [`UsageError`] for an invalid option or a
-/// module that does not build, a [`RunFailure`] of kind [`ExitKind::Write`] for an output file
+/// Errors before the first cycle are returned: a [`UsageError`] for an invalid option, an
+/// error of the scenario's for what [`prepare`] refuses (a module that does not build, too many
+/// cycles), a [`RunFailure`] of kind [`ExitKind::Write`] for an output file
 /// that cannot be created. How the run itself ended (arrived, a module error, a write failure,
 /// cancelled) is in the result: [`failure`](super::failure) turns it into an exit code.
 ///
@@ -38,6 +39,9 @@ pub fn run(mut scenario: Scenario, options: &RunOptions) -> anyhow::Result<RunRe
             .into());
         }
         scenario.duration_s = d;
+        scenario
+            .cycles_for(d)
+            .map_err(|e| UsageError(format!("--duration {}: {e}", rst_core::fmt::short(d))))?;
     }
     if let Some(e) = options.encoding {
         scenario.file.record.encoding = e;
@@ -109,8 +113,8 @@ pub fn run(mut scenario: Scenario, options: &RunOptions) -> anyhow::Result<RunRe
 }
 
 /// The executive of a run of `scenario` with `options`, every module built with `diagnostics`:
-/// what `rst-sim validate` and a run both check before the first tick. Errors are
-/// [`UsageError`]s.
+/// what `rst-sim validate` and a run both check before the first tick. An error here is the
+/// scenario's (exit 1, as `validate` reports it).
 pub fn prepare(
     scenario: &Scenario,
     options: &RunOptions,
@@ -118,11 +122,11 @@ pub fn prepare(
 ) -> anyhow::Result<Executive> {
     scenario
         .cycles_for(scenario.duration_s)
-        .map_err(|e| UsageError(format!("{}: {e}", scenario.path.display())))?;
+        .map_err(|e| anyhow::anyhow!("{}: {e}", scenario.path.display()))?;
     let arms = build_arms_with(scenario, diagnostics, options.fault)
-        .map_err(|e| UsageError(format!("{e:#}")))?;
+        .map_err(|e| anyhow::anyhow!("{e:#}"))?;
     let mut config = ExecConfig::for_duration(1.0 / scenario.dt_s, scenario.duration_s)
-        .map_err(|e| UsageError(format!("{}: {e}", scenario.path.display())))?;
+        .map_err(|e| anyhow::anyhow!("{}: {e}", scenario.path.display()))?;
     config.stop_when_all_terminal = scenario.file.stop_when_done;
     config.threads = options.threads;
     if options.realtime {
@@ -130,7 +134,7 @@ pub fn prepare(
             policy: scenario.file.overrun_policy,
         };
     }
-    Executive::new(config, arms).map_err(|e| UsageError(e.to_string()).into())
+    Executive::new(config, arms).map_err(|e| anyhow::anyhow!("{e}"))
 }
 
 /// The file a run writes while it runs: `OUT.mcap.partial` beside `OUT.mcap`, renamed over it
