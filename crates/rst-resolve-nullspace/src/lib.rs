@@ -4,5 +4,5 @@
 mod nullspace;
 mod params;
 
-pub use nullspace::Nullspace;
+pub use nullspace::{project, Nullspace};
 pub use params::{CenterWeights, Params};

@@ -103,6 +103,72 @@ fn gradient_step(gain: f64, weights: &[f64], centers: &[f64], q: &[f64], z: &mut
     }
 }
 
+/// The projection of Liegeois' law, shared by every null-space formulation: `qd = J^+ x_dot +
+/// (I - J^+ J) z` for a secondary step `z` [rad/s], computed as `qd = z + J^+ (x_dot - J z)`
+/// with the unity-weighted solve (`ones`: a slice of `n` ones) of `solver`. Near a singularity
+/// the damped `J^+` no longer projects `z` exactly onto the null space, so `z` is faded out as
+/// the damping rises, `f = (1 - lambda / lambda_max)^2` (1 undamped, 0 at a singularity,
+/// continuous like lambda), and dropped when the solve had to regularise. Returns the report
+/// of the solve that made `qd`'s task part. Allocation-free.
+#[allow(clippy::too_many_arguments)]
+pub fn project(
+    solver: &mut WeightedSolver,
+    input: &ResolverInput<'_>,
+    ones: &[f64],
+    damping: Damping,
+    condition_warning: f64,
+    diagnostics: Diagnostics,
+    z: &DVector<f64>,
+    qd: &mut DVector<f64>,
+) -> rst_resolve::SolveReport {
+    let jac = &input.kinematics.jac_por_in_base;
+    let xdot = input.command.twist_por_in_base;
+    // b = x_dot - J z, then qd = z + J^+ b.
+    let mut b: Vector6<f64> = xdot;
+    for (i, zi) in z.iter().enumerate() {
+        b -= jac.fixed_view::<6, 1>(0, i) * *zi;
+    }
+    let solve = SolveInput {
+        jac,
+        inv_weights: ones,
+        unity: true,
+        xdot: &b,
+        mask: input.command.mask,
+        damping,
+        condition_warning,
+        diagnostics,
+    };
+    let report = solver.solve(&solve, qd);
+    let fade = if report.regularised {
+        0.0
+    } else if report.damping > 0.0 && damping.max > 0.0 {
+        (1.0 - (report.damping / damping.max).min(1.0)).powi(2)
+    } else {
+        1.0
+    };
+    if fade > 0.0 {
+        // qd = J^+ (x_dot - f J z) + f z: solve again with the faded step if it changed.
+        if fade < 1.0 {
+            let mut b: Vector6<f64> = xdot;
+            for (i, zi) in z.iter().enumerate() {
+                b -= jac.fixed_view::<6, 1>(0, i) * (*zi * fade);
+            }
+            solver.solve(&SolveInput { xdot: &b, ..solve }, qd);
+        }
+        qd.axpy(fade, z, 1.0);
+    } else {
+        // qd = J^+ x_dot alone.
+        solver.solve(
+            &SolveInput {
+                xdot: &xdot,
+                ..solve
+            },
+            qd,
+        );
+    }
+    report
+}
+
 impl Module for Nullspace {
     fn kind(&self) -> &'static str {
         "nullspace"
@@ -128,61 +194,22 @@ impl Resolver for Nullspace {
             input.sensed.q.as_slice(),
             &mut self.z,
         );
-        let z = &self.z;
         out.diagnostics.weights.fill(1.0);
-        let jac = &input.kinematics.jac_por_in_base;
-        let xdot = input.command.twist_por_in_base;
-        // b = x_dot - J z, then qd = z + J^+ b.
-        let mut b: Vector6<f64> = xdot;
-        for (i, zi) in z.iter().enumerate() {
-            b -= jac.fixed_view::<6, 1>(0, i) * *zi;
-        }
         let damping = Damping {
             threshold: self.params.damping_threshold,
             max: self.params.max_damping,
         };
-        let solve = SolveInput {
-            jac,
-            inv_weights: &self.ones,
-            unity: true,
-            xdot: &b,
-            mask: input.command.mask,
+        let report = project(
+            &mut self.solver,
+            input,
+            &self.ones,
             damping,
-            condition_warning: self.params.condition_warning,
-            diagnostics: self.diagnostics,
-        };
-        let report = self.solver.solve(&solve, &mut out.qd);
-        // Near a singularity the damped J^+ no longer projects z exactly onto the null space,
-        // so z would disturb the POR: fade it out as the damping rises, f = (1 - lambda /
-        // lambda_max)^2 (1 undamped, 0 at a singularity; continuous like lambda).
-        let fade = if report.regularised {
-            0.0
-        } else if report.damping > 0.0 && damping.max > 0.0 {
-            (1.0 - (report.damping / damping.max).min(1.0)).powi(2)
-        } else {
-            1.0
-        };
-        if fade > 0.0 {
-            // qd = J^+ (x_dot - f J z) + f z: solve again with the faded step if it changed.
-            if fade < 1.0 {
-                let mut b: Vector6<f64> = xdot;
-                for (i, zi) in z.iter().enumerate() {
-                    b -= jac.fixed_view::<6, 1>(0, i) * (*zi * fade);
-                }
-                self.solver
-                    .solve(&SolveInput { xdot: &b, ..solve }, &mut out.qd);
-            }
-            out.qd.axpy(fade, z, 1.0);
-        } else {
-            // qd = J^+ x_dot alone.
-            self.solver.solve(
-                &SolveInput {
-                    xdot: &xdot,
-                    ..solve
-                },
-                &mut out.qd,
-            );
-        }
+            self.params.condition_warning,
+            self.diagnostics,
+            &self.z,
+            &mut out.qd,
+        );
+        let jac = &input.kinematics.jac_por_in_base;
         self.frame.stops(&input.sensed.q, None, out, |_, _| {});
         self.frame
             .finish(jac, input.command, &Outcome::from(&report), out);

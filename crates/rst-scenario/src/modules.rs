@@ -452,6 +452,9 @@ pub enum ResolverConfig {
     Dls(rst_resolve_dls::Params),
     /// Liegeois 1977: pseudoinverse plus a projected gradient toward the joint centers.
     Nullspace(rst_resolve_nullspace::Params),
+    /// Liegeois' gradient projection with a chosen criterion: joint centres, distance from the
+    /// stops, manipulability, or a weighted sum of them.
+    GradientProjection(rst_resolve_gradient::Params),
 }
 
 impl ResolverConfig {
@@ -461,6 +464,7 @@ impl ResolverConfig {
             Self::Whitney(_) => "whitney",
             Self::Dls(_) => "dls",
             Self::Nullspace(_) => "nullspace",
+            Self::GradientProjection(_) => "gradient_projection",
         }
     }
 
@@ -480,6 +484,10 @@ impl ResolverConfig {
             }
             Self::Nullspace(p) => Box::new(
                 rst_resolve_nullspace::Nullspace::new(model, p).map_err(module_error_as_written)?,
+            ),
+            Self::GradientProjection(p) => Box::new(
+                rst_resolve_gradient::GradientProjection::new(model, p)
+                    .map_err(module_error_as_written)?,
             ),
         })
     }

@@ -80,6 +80,8 @@ fn json_rates_equal_the_library_bit_for_bit_for_every_formulation() {
         "Whitney(weights: Dynamic())",
         "Dls()",
         "Nullspace()",
+        "GradientProjection()",
+        "GradientProjection(criteria: [(criterion: Stops, weight: 1.0), (criterion: Manipulability, weight: 2.0)])",
     ] {
         let json = inspect_json("scenarios/arms/rrc_k1607.ron", resolver);
         let res = &json["resolution"];

@@ -166,10 +166,11 @@ fn assert_same_por_different_joints(runs: &[(&str, &Path)], min_joint_rad: f64) 
 const WHITNEY_JOINT6: &str = "Whitney(weights: Constant([1.0, 1.0, 1.0, 1.0, 1.0, 100.0, 1.0]))";
 
 #[test]
-fn three_formulations_agree_on_the_por_path_and_differ_in_the_joints() {
+fn the_formulations_agree_on_the_por_path_and_differ_in_the_joints() {
     let whitney = run(WHITNEY_JOINT6);
     let dls = run("Dls(damping: 0.0)");
     let nullspace = run("Nullspace()");
+    let stops = run("GradientProjection(criteria: [(criterion: Stops, weight: 1.0)])");
     // the maneuver: 0.40 m along y and -0.45 m along z of world
     let travel = por_travel(&whitney);
     assert!((travel - 0.602).abs() < 0.01, "POR travel {travel} m");
@@ -179,6 +180,7 @@ fn three_formulations_agree_on_the_por_path_and_differ_in_the_joints() {
             ("whitney_joint6", &whitney),
             ("dls", &dls),
             ("nullspace", &nullspace),
+            ("gradient_projection_stops", &stops),
         ],
         1f64.to_radians(),
     );
