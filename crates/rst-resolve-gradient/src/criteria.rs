@@ -1,7 +1,9 @@
 //! The secondary criteria and their gradients, each allocation-free.
 
-use nalgebra::{Matrix6, Matrix6xX, Vector3};
+use nalgebra::{Matrix6xX, Vector3};
+use rst_core::TaskMask;
 use rst_kinematics::Joint;
+use rst_resolve::solver::gram;
 
 /// Joints whose range (stop to stop) exceeds this \[rad\] are continuous in effect: they take no
 /// part in [`stops_cost`].
@@ -79,7 +81,7 @@ pub(crate) fn add_stops_gradient(weight: f64, joints: &[Joint], q: &[f64], grad:
 /// Yoshikawa's manipulability `w = sqrt(det(J J^T))` of a 6 x n Jacobian; 0 where `J J^T` is
 /// not positive definite.
 pub fn manipulability(jac: &Matrix6xX<f64>) -> f64 {
-    let m: Matrix6<f64> = jac * jac.transpose();
+    let m = gram(jac, TaskMask::FULL);
     match m.cholesky() {
         Some(c) => c.l_dirty().diagonal().iter().product::<f64>(),
         None => 0.0,
@@ -102,7 +104,7 @@ pub fn manipulability_gradient(
     grad: &mut [f64],
 ) -> f64 {
     grad.fill(0.0);
-    let m: Matrix6<f64> = jac * jac.transpose();
+    let m = gram(jac, TaskMask::FULL);
     let Some(chol) = m.cholesky() else {
         return 0.0;
     };

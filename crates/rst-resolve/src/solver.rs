@@ -492,8 +492,9 @@ fn mirror_lower(m: &mut Matrix6<f64>) {
     }
 }
 
-/// `J J^T` over the active rows of `mask` (the unweighted arm; inactive rows and columns 0).
-fn gram(jac: &Matrix6xX<f64>, mask: TaskMask) -> Matrix6<f64> {
+/// `J J^T` over the active rows of `mask` (the unweighted arm; inactive rows and columns 0),
+/// without allocating (`&j * j.transpose()` would build the transpose on the heap).
+pub fn gram(jac: &Matrix6xX<f64>, mask: TaskMask) -> Matrix6<f64> {
     let mut g = Matrix6::<f64>::zeros();
     for i in 0..jac.ncols() {
         accumulate(&mut g, jac, i, 1.0);

@@ -455,6 +455,9 @@ pub enum ResolverConfig {
     /// Liegeois' gradient projection with a chosen criterion: joint centres, distance from the
     /// stops, manipulability, or a weighted sum of them.
     GradientProjection(rst_resolve_gradient::Params),
+    /// Task priority (Nakamura 1987; Siciliano and Slotine 1991): a stack of tasks, each in the
+    /// null space of those above.
+    TaskPriority(rst_resolve_priority::Params),
 }
 
 impl ResolverConfig {
@@ -465,6 +468,7 @@ impl ResolverConfig {
             Self::Dls(_) => "dls",
             Self::Nullspace(_) => "nullspace",
             Self::GradientProjection(_) => "gradient_projection",
+            Self::TaskPriority(_) => "task_priority",
         }
     }
 
@@ -487,6 +491,10 @@ impl ResolverConfig {
             ),
             Self::GradientProjection(p) => Box::new(
                 rst_resolve_gradient::GradientProjection::new(model, p)
+                    .map_err(module_error_as_written)?,
+            ),
+            Self::TaskPriority(p) => Box::new(
+                rst_resolve_priority::TaskPriority::new(model, p)
                     .map_err(module_error_as_written)?,
             ),
         })

@@ -82,6 +82,8 @@ fn json_rates_equal_the_library_bit_for_bit_for_every_formulation() {
         "Nullspace()",
         "GradientProjection()",
         "GradientProjection(criteria: [(criterion: Stops, weight: 1.0), (criterion: Manipulability, weight: 2.0)])",
+        "TaskPriority()",
+        "TaskPriority(tasks: [Orientation, Position, Centers], gain_per_s: 1.0)",
     ] {
         let json = inspect_json("scenarios/arms/rrc_k1607.ron", resolver);
         let res = &json["resolution"];

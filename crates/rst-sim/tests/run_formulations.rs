@@ -171,6 +171,7 @@ fn the_formulations_agree_on_the_por_path_and_differ_in_the_joints() {
     let dls = run("Dls(damping: 0.0)");
     let nullspace = run("Nullspace()");
     let stops = run("GradientProjection(criteria: [(criterion: Stops, weight: 1.0)])");
+    let priority = run("TaskPriority()");
     // the maneuver: 0.40 m along y and -0.45 m along z of world
     let travel = por_travel(&whitney);
     assert!((travel - 0.602).abs() < 0.01, "POR travel {travel} m");
@@ -181,6 +182,7 @@ fn the_formulations_agree_on_the_por_path_and_differ_in_the_joints() {
             ("dls", &dls),
             ("nullspace", &nullspace),
             ("gradient_projection_stops", &stops),
+            ("task_priority", &priority),
         ],
         1f64.to_radians(),
     );
