@@ -37,11 +37,28 @@ fn recover(args: &cli::RecoverArgs, out: &mut dyn Write) -> anyhow::Result<ExitC
             args.output.display()
         )
     })?;
+    let how = if report.input_complete {
+        "the input was complete".to_string()
+    } else {
+        format!(
+            "the input stops after {} valid bytes{}",
+            report.valid_bytes,
+            report
+                .stopped_because
+                .as_deref()
+                .map(|w| format!(" ({w})"))
+                .unwrap_or_default()
+        )
+    };
     writeln!(
         out,
-        "{} -> {}: {report:?}",
+        "recovered {} into {}: {} messages in {} chunks, {} metadata records, {} attachments; {how}",
         args.input.display(),
-        args.output.display()
+        args.output.display(),
+        report.messages,
+        report.chunks,
+        report.metadata,
+        report.attachments
     )
     .context("writing to stdout")?;
     Ok(ExitCode::SUCCESS)

@@ -11,7 +11,7 @@ pub fn print_summary(out: &mut dyn Write, r: &RunResult) -> std::io::Result<()> 
         "scenario {}  seed {}  {:.3} Hz  {} cycles  {:.3} s sim time",
         s.scenario, s.seed, s.rate_hz, s.ticks, s.sim_time_s
     )?;
-    writeln!(out, "ended: {}", s.end)?;
+    writeln!(out, "ended: {}", end_line(r))?;
     if let Some(p) = &r.output {
         match &r.record_report {
             Some(rr) => writeln!(
@@ -32,13 +32,20 @@ pub fn print_summary(out: &mut dyn Write, r: &RunResult) -> std::io::Result<()> 
     writeln!(out)?;
     writeln!(
         out,
-        "{:<10} {:<12} {:>10} {:>12} {:>12} {:>8} {:>8} {:>8}",
-        "arm", "status", "arrival s", "pos err mm", "att err deg", "stops", "limited", "damped"
+        "{:<10} {:<12} {:>10} {:>12} {:>12} {:>10} {:>15} {:>14}",
+        "arm",
+        "status",
+        "arrival s",
+        "pos err mm",
+        "att err deg",
+        "stop hits",
+        "limited cycles",
+        "damped cycles"
     )?;
     for a in &s.arms {
         writeln!(
             out,
-            "{:<10} {:<12} {:>10} {:>12} {:>12} {:>8} {:>8} {:>8}",
+            "{:<10} {:<12} {:>10} {:>12} {:>12} {:>10} {:>15} {:>14}",
             a.id,
             a.status,
             a.arrival_time_s
@@ -57,6 +64,17 @@ pub fn print_summary(out: &mut dyn Write, r: &RunResult) -> std::io::Result<()> 
     }
     writeln!(out)?;
     writeln!(out, "joint travel [deg]")?;
+    let joints = s
+        .arms
+        .iter()
+        .map(|a| a.joint_travel_rad.len())
+        .max()
+        .unwrap_or(0);
+    write!(out, "{:<10}", "arm")?;
+    for j in 1..=joints {
+        write!(out, " {:>8}", format!("j{j}"))?;
+    }
+    writeln!(out)?;
     for a in &s.arms {
         write!(out, "{:<10}", a.id)?;
         for t in &a.joint_travel_rad {
@@ -108,5 +126,31 @@ pub fn print_summary(out: &mut dyn Write, r: &RunResult) -> std::io::Result<()> 
             j.max_s * 1e6
         )?;
     }
+    if let (Some(p), Some(_)) = (&r.output, &r.record_report) {
+        writeln!(out)?;
+        writeln!(
+            out,
+            "open it in Foxglove: File > Open local file > {} (layout: Layout > Import from file > \
+             tools/foxglove-layout.json)",
+            p.display()
+        )?;
+    }
     Ok(())
+}
+
+/// What ended the run, as the summary line says it: "every arm arrived" when none stalled,
+/// otherwise the executive's reason and the arms that did not arrive.
+fn end_line(r: &RunResult) -> String {
+    let s = &r.summary;
+    let others: Vec<String> = s
+        .arms
+        .iter()
+        .filter(|a| a.status != "arrived")
+        .map(|a| format!("`{}` {}", a.id, a.status))
+        .collect();
+    match (&r.report.end, others.is_empty()) {
+        (rst_exec::EndReason::AllTerminal, true) => "every arm arrived".into(),
+        (_, true) => s.end.clone(),
+        (_, false) => format!("{} ({})", s.end, others.join(", ")),
+    }
 }
