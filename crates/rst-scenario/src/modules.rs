@@ -458,6 +458,9 @@ pub enum ResolverConfig {
     /// Task priority (Nakamura 1987; Siciliano and Slotine 1991): a stack of tasks, each in the
     /// null space of those above.
     TaskPriority(rst_resolve_priority::Params),
+    /// Minimum joint travel: the least total joint rate (L1) that meets the task, by
+    /// iteratively reweighted Whitney solves.
+    MinTravel(rst_resolve_mintravel::Params),
 }
 
 impl ResolverConfig {
@@ -469,6 +472,7 @@ impl ResolverConfig {
             Self::Nullspace(_) => "nullspace",
             Self::GradientProjection(_) => "gradient_projection",
             Self::TaskPriority(_) => "task_priority",
+            Self::MinTravel(_) => "mintravel",
         }
     }
 
@@ -496,6 +500,9 @@ impl ResolverConfig {
             Self::TaskPriority(p) => Box::new(
                 rst_resolve_priority::TaskPriority::new(model, p)
                     .map_err(module_error_as_written)?,
+            ),
+            Self::MinTravel(p) => Box::new(
+                rst_resolve_mintravel::MinTravel::new(model, p).map_err(module_error_as_written)?,
             ),
         })
     }

@@ -84,6 +84,7 @@ fn json_rates_equal_the_library_bit_for_bit_for_every_formulation() {
         "GradientProjection(criteria: [(criterion: Stops, weight: 1.0), (criterion: Manipulability, weight: 2.0)])",
         "TaskPriority()",
         "TaskPriority(tasks: [Orientation, Position, Centers], gain_per_s: 1.0)",
+        "MinTravel()",
     ] {
         let json = inspect_json("scenarios/arms/rrc_k1607.ron", resolver);
         let res = &json["resolution"];

@@ -172,6 +172,7 @@ fn the_formulations_agree_on_the_por_path_and_differ_in_the_joints() {
     let nullspace = run("Nullspace()");
     let stops = run("GradientProjection(criteria: [(criterion: Stops, weight: 1.0)])");
     let priority = run("TaskPriority()");
+    let min_travel = run("MinTravel()");
     // the maneuver: 0.40 m along y and -0.45 m along z of world
     let travel = por_travel(&whitney);
     assert!((travel - 0.602).abs() < 0.01, "POR travel {travel} m");
@@ -183,6 +184,7 @@ fn the_formulations_agree_on_the_por_path_and_differ_in_the_joints() {
             ("nullspace", &nullspace),
             ("gradient_projection_stops", &stops),
             ("task_priority", &priority),
+            ("mintravel", &min_travel),
         ],
         1f64.to_radians(),
     );
@@ -255,4 +257,84 @@ fn damping_changes_the_joint_path_and_still_reaches_the_goal() {
         - undamped.por.last().unwrap().translation.vector)
         .norm();
     assert!(end < 2e-3, "final PORs {end} m apart");
+}
+
+/// Run 1's maneuver from 16 start poses around its own (each joint within +-20 deg of Run 1's,
+/// inside the stops): minimum travel moves the joints less in total than Whitney's law with unit
+/// weights, and both arrive.
+#[test]
+fn minimum_travel_moves_the_joints_less_than_whitney_unity_over_run1() {
+    let root = rst_testkit::workspace_root();
+    let path = root.join("scenarios/run1_unity.ron");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let q0 = "q0_deg: [78.0, 63.0, 59.0, -117.0, 99.0, -64.0, 123.0]";
+    assert!(text.contains(q0));
+    let arm = rst_testkit::k1607();
+    let base = [78.0, 63.0, 59.0, -117.0, 99.0, -64.0, 123.0];
+    // a fixed pseudo-random sequence (splitmix64): reproducible starts
+    let mut state = 17u64;
+    let mut next = || {
+        state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) as f64 / u64::MAX as f64) * 2.0 - 1.0
+    };
+    let travel = |resolver: &str, start: &[f64]| -> (f64, String) {
+        let q = start
+            .iter()
+            .map(|v| format!("{v:.3}"))
+            .collect::<Vec<_>>()
+            .join(", ");
+        let t = text.replace(q0, &format!("q0_deg: [{q}]")).replace(
+            "resolver: Whitney(weights: Unity)",
+            &format!("resolver: {resolver}"),
+        );
+        let s = rst_scenario::Scenario::from_str(&path, &t).unwrap();
+        let options = rst_sim::run::RunOptions {
+            output: rst_sim::run::Output::None,
+            ..Default::default()
+        };
+        let r = rst_sim::run::run(s, &options).unwrap();
+        let a = &r.summary.arms[0];
+        (a.joint_travel_rad.iter().sum(), a.status.clone())
+    };
+    let (mut whitney, mut min_travel, mut fewer) = (0.0, 0.0, 0);
+    let mut starts = 0;
+    while starts < 16 {
+        let start: Vec<f64> = base.iter().map(|v| v + 20.0 * next()).collect();
+        let inside = start.iter().zip(arm.joints()).all(|(v, j)| {
+            let r = v.to_radians();
+            r > j.low_rad + 0.1 && r < j.high_rad - 0.1
+        });
+        if !inside {
+            continue;
+        }
+        starts += 1;
+        let (w, ws) = travel("Whitney(weights: Unity)", &start);
+        let (m, ms) = travel("MinTravel()", &start);
+        assert_eq!(
+            (ws.as_str(), ms.as_str()),
+            ("arrived", "arrived"),
+            "{start:?}"
+        );
+        whitney += w;
+        min_travel += m;
+        fewer += usize::from(m < w);
+        println!(
+            "start {starts}: travel {:.2} deg (Whitney unity) vs {:.2} deg (minimum travel)",
+            w.to_degrees(),
+            m.to_degrees()
+        );
+    }
+    println!(
+        "total joint travel over 16 starts: Whitney unity {:.1} deg, minimum travel {:.1} deg; less in {fewer} of 16",
+        whitney.to_degrees(),
+        min_travel.to_degrees()
+    );
+    assert!(
+        min_travel < whitney,
+        "{min_travel} rad against {whitney} rad"
+    );
+    assert!(fewer >= 12, "less travel from only {fewer} of 16 starts");
 }
