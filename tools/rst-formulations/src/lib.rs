@@ -314,7 +314,8 @@ fn svg(rows: &[Vec<Vec<Metrics>>]) -> anyhow::Result<String> {
         r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" font-family="sans-serif" font-size="12">"#
     )?;
     writeln!(s, r#"<rect width="{w}" height="{h}" fill="white"/>"#)?;
-    let panels: [(&str, Box<dyn Fn(&Vec<Vec<Metrics>>) -> Vec<f64>>); 2] = [
+    type Values = Box<dyn Fn(&Vec<Vec<Metrics>>) -> Vec<f64>>;
+    let panels: [(&str, Values); 2] = [
         (
             "joint travel on Run 1 [deg]",
             Box::new(|r| r[0].iter().map(|m| m.travel_rad * deg).collect()),
