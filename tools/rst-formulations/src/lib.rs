@@ -318,11 +318,11 @@ fn svg(rows: &[Vec<Vec<Metrics>>]) -> anyhow::Result<String> {
     let panels: [(&str, Values); 2] = [
         (
             "joint travel on Run 1 [deg]",
-            Box::new(|r| r[0].iter().map(|m| m.travel_rad * deg).collect()),
+            Box::new(move |r| r[0].iter().map(|m| m.travel_rad * deg).collect()),
         ),
         (
             "drift after out and back [deg]",
-            Box::new(|r| r[1].iter().map(|m| m.drift_rad * deg).collect()),
+            Box::new(move |r| r[1].iter().map(|m| m.drift_rad * deg).collect()),
         ),
     ];
     for (p, (title, values)) in panels.iter().enumerate() {
