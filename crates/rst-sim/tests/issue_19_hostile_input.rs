@@ -1,6 +1,7 @@
-//! Hostile and extreme input (issue 19): each case found by probing `rst-sim` as a hostile or
-//! careless user would, kept as a test named after what it checks. Every scenario here is
-//! written to a temporary folder and names the bundled K-1607 model by its absolute path.
+//! Regressions of issue 19, hostile and extreme input: each case found by probing `rst-sim` as
+//! a hostile or careless user would, kept as a test named after what it checks. Every scenario
+//! here is written to a temporary folder and names the bundled K-1607 model by its absolute
+//! path.
 
 #![allow(clippy::unwrap_used)]
 
