@@ -71,10 +71,10 @@ impl Resolver for Dls {
         out: &mut JointCommand,
     ) -> Result<(), ModuleError> {
         let mut clamped = TaskCommand::default();
-        let input = &rst_resolve::shared::clamp_twist(input, &mut clamped);
-        if !self.frame.begin(input, out)? {
+        let Some(input) = self.frame.begin(input, &mut clamped, out)? else {
             return Ok(());
-        }
+        };
+        let input = &input;
         out.diagnostics.weights.fill(1.0);
         let mask = input.command.mask;
         let rows = mask.count();

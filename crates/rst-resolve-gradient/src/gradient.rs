@@ -9,7 +9,7 @@ use rst_core::{
     Diagnostics, JointCommand, Module, ModuleError, Resolver, ResolverInput, TaskCommand, Tick,
 };
 use rst_kinematics::{ArmModel, Joint};
-use rst_resolve::shared::{clamp_twist, Outcome, StepFrame, Tolerances};
+use rst_resolve::shared::{Outcome, StepFrame, Tolerances};
 use rst_resolve::{Damping, WeightedSolver};
 
 /// The most of a joint's rate limit the step `z` may take: `z` is scaled down as a whole so
@@ -112,10 +112,10 @@ impl Resolver for GradientProjection {
         out: &mut JointCommand,
     ) -> Result<(), ModuleError> {
         let mut clamped = TaskCommand::default();
-        let input = &clamp_twist(input, &mut clamped);
-        if !self.frame.begin(input, out)? {
+        let Some(input) = self.frame.begin(input, &mut clamped, out)? else {
             return Ok(());
-        }
+        };
+        let input = &input;
         let jac = &input.kinematics.jac_por_in_base;
         self.compute_gradient(input.sensed.q.as_slice(), jac);
         let k = self.params.gain_per_s;

@@ -6,7 +6,7 @@ use rst_core::{
     Diagnostics, JointCommand, Module, ModuleError, Resolver, ResolverInput, TaskCommand, Tick,
 };
 use rst_kinematics::ArmModel;
-use rst_resolve::shared::{clamp_twist, Outcome, StepFrame, Tolerances};
+use rst_resolve::shared::{Outcome, StepFrame, Tolerances};
 use rst_resolve::solver::SolveInput;
 use rst_resolve::{Damping, WeightedSolver};
 
@@ -71,10 +71,10 @@ impl Resolver for MinTravel {
         out: &mut JointCommand,
     ) -> Result<(), ModuleError> {
         let mut clamped = TaskCommand::default();
-        let input = &clamp_twist(input, &mut clamped);
-        if !self.frame.begin(input, out)? {
+        let Some(input) = self.frame.begin(input, &mut clamped, out)? else {
             return Ok(());
-        }
+        };
+        let input = &input;
         let jac = &input.kinematics.jac_por_in_base;
         let solve = SolveInput {
             jac,

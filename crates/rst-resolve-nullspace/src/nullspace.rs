@@ -183,10 +183,10 @@ impl Resolver for Nullspace {
         out: &mut JointCommand,
     ) -> Result<(), ModuleError> {
         let mut clamped = TaskCommand::default();
-        let input = &rst_resolve::shared::clamp_twist(input, &mut clamped);
-        if !self.frame.begin(input, out)? {
+        let Some(input) = self.frame.begin(input, &mut clamped, out)? else {
             return Ok(());
-        }
+        };
+        let input = &input;
         gradient_step(
             self.params.gain_per_s,
             &self.center_weights,

@@ -7,7 +7,7 @@ use rst_core::{
     Tick,
 };
 use rst_kinematics::ArmModel;
-use rst_resolve::shared::{clamp_twist, Outcome, StepFrame, Tolerances};
+use rst_resolve::shared::{Outcome, StepFrame, Tolerances};
 use rst_resolve::solver::gram;
 use rst_resolve::Damping;
 
@@ -259,10 +259,10 @@ impl Resolver for TaskPriority {
         out: &mut JointCommand,
     ) -> Result<(), ModuleError> {
         let mut clamped = TaskCommand::default();
-        let input = &clamp_twist(input, &mut clamped);
-        if !self.frame.begin(input, out)? {
+        let Some(input) = self.frame.begin(input, &mut clamped, out)? else {
             return Ok(());
-        }
+        };
+        let input = &input;
         let jac = &input.kinematics.jac_por_in_base;
         let xdot = input.command.twist_por_in_base;
         let mask = input.command.mask;

@@ -85,13 +85,15 @@ impl StepFrame {
 
     /// The prologue: check the sizes of the state, the kinematics and the output (an error if
     /// any differs from the arm's dof); on a non-finite twist or `q`, write the zero command
-    /// ([`non_finite_command`]) and return `false` (the step is done); else reset the
-    /// diagnostics, flag `masked` for a partial task and return `true` (go on and solve).
-    pub fn begin(
+    /// ([`non_finite_command`]) and return `None` (the step is done); else reset the
+    /// diagnostics, flag `masked` for a partial task and return the input to solve: `input`
+    /// itself, or with its twist scaled down to [`MAX_TWIST`] in `scratch` ([`clamp_twist`]).
+    pub fn begin<'a>(
         &self,
-        input: &ResolverInput<'_>,
+        input: &ResolverInput<'a>,
+        scratch: &'a mut TaskCommand,
         out: &mut JointCommand,
-    ) -> Result<bool, ModuleError> {
+    ) -> Result<Option<ResolverInput<'a>>, ModuleError> {
         check_sizes(self.dof, input.sensed, out)?;
         let got = input.kinematics.dof();
         if got != self.dof {
@@ -102,14 +104,14 @@ impl StepFrame {
         }
         if !inputs_finite(input.command, input.sensed) {
             non_finite_command(out);
-            return Ok(false);
+            return Ok(None);
         }
         let d = &mut out.diagnostics;
         d.reset();
         if input.command.mask != TaskMask::FULL {
             d.reasons.insert(Reasons::MASKED);
         }
-        Ok(true)
+        Ok(Some(clamp_twist(input, scratch)))
     }
 
     /// Mark the joints within the stop tolerance of a hardstop and commanded into it (flag

@@ -75,10 +75,10 @@ impl Resolver for Whitney {
         out: &mut JointCommand,
     ) -> Result<(), ModuleError> {
         let mut clamped = TaskCommand::default();
-        let input = &crate::shared::clamp_twist(input, &mut clamped);
-        if !self.frame.begin(input, out)? {
+        let Some(input) = self.frame.begin(input, &mut clamped, out)? else {
             return Ok(());
-        }
+        };
+        let input = &input;
         let n = self.arm.dof();
         let state = input.sensed;
         let d = &mut out.diagnostics;

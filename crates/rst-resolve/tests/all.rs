@@ -3,7 +3,6 @@
 //! Run one file's tests with `cargo test -p rst-resolve --test all <file>::`.
 
 mod alloc;
-mod extremes;
 mod params_ron;
 mod properties;
 mod run4;

@@ -288,7 +288,11 @@ pub fn finite_everywhere(make: Factory, opts: &SuiteOptions) {
 }
 
 /// Huge twists: every `|qd_i| <= limit_i`, the scale and `rate_limited` reported, the
-/// Cartesian direction kept (exact laws: `J qd = s x_dot`).
+/// Cartesian direction kept (exact laws: `J qd = s x_dot`). Also far beyond any arm (the same
+/// twists scaled to a largest component of 1e190 and of 1e308, where the squares of a solve
+/// overflow): the rates are finite, the fastest joint is at its limit, and at regular poses
+/// `J qd` points where it points for the 10 m/s twist, to a cosine of 1 - 1e-9 (and, for exact
+/// laws, along `x_dot`).
 pub fn rate_limits_respected(make: Factory, opts: &SuiteOptions) {
     for arm in suite_arms() {
         let mut r = make(&arm);
@@ -328,6 +332,42 @@ pub fn rate_limits_respected(make: Factory, opts: &SuiteOptions) {
                     "{}: direction not kept: |J qd - s x_dot| = {res:e}",
                     arm.name()
                 );
+            }
+            let plain: Vector6<f64> = &jac * &out.qd;
+            for huge in [1e190, 1e308] {
+                let big = t * (huge / t.amax());
+                let out = step(r.as_mut(), &arm, q, big, TaskMask::FULL);
+                let mut fastest = 0.0_f64;
+                for (v, lim) in out.qd.iter().zip(&limits) {
+                    assert!(
+                        v.is_finite() && v.abs() <= lim * (1.0 + 1e-12),
+                        "{}: qd {v} (limit {lim}) for a twist of {huge:e}",
+                        arm.name()
+                    );
+                    fastest = fastest.max(v.abs() / lim);
+                }
+                assert!(
+                    fastest >= 1.0 - 1e-9,
+                    "{}: the fastest joint at {fastest} of its limit for a twist of {huge:e}",
+                    arm.name()
+                );
+                if sigma_min(&jac) > 0.1 {
+                    let v: Vector6<f64> = &jac * &out.qd;
+                    let cos = |a: &Vector6<f64>, b: &Vector6<f64>| a.dot(b) / (a.norm() * b.norm());
+                    assert!(
+                        cos(&v, &plain) >= 1.0 - 1e-9,
+                        "{}: J qd for a twist of {huge:e} is not J qd for 10 m/s (cos {})",
+                        arm.name(),
+                        cos(&v, &plain)
+                    );
+                    if opts.exact_when_regular {
+                        assert!(
+                            cos(&v, t) >= 1.0 - 1e-9,
+                            "{}: J qd leaves the direction of x_dot for a twist of {huge:e}",
+                            arm.name()
+                        );
+                    }
+                }
             }
         }
     }
