@@ -9,17 +9,6 @@ use rst_resolve::solver::gram;
 /// part in [`stops_cost`].
 pub const CONTINUOUS_RANGE_RAD: f64 = 4.0 * std::f64::consts::PI;
 
-/// Half range of each joint \[rad\], stop to stop, clipped to +-2 pi (the normalisation of the
-/// centring criterion).
-pub(crate) fn half_ranges(joints: &[Joint]) -> Vec<f64> {
-    joints
-        .iter()
-        .map(|j| {
-            0.5 * (j.high_rad.min(std::f64::consts::TAU) - j.low_rad.max(-std::f64::consts::TAU))
-        })
-        .collect()
-}
-
 /// `grad += weight * grad H_centers`, `H = 1/2 sum_i ((q_i - c_i) / h_i)^2`.
 pub(crate) fn add_centers_gradient(
     weight: f64,

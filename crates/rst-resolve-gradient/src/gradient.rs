@@ -1,15 +1,13 @@
 //! The gradient-projection resolver behind the `Resolver` role.
 
-use crate::criteria::{
-    add_centers_gradient, add_stops_gradient, half_ranges, manipulability_gradient,
-};
+use crate::criteria::{add_centers_gradient, add_stops_gradient, manipulability_gradient};
 use crate::params::{Criterion, Params};
 use nalgebra::{DVector, Matrix6xX};
 use rst_core::{
     Diagnostics, JointCommand, Module, ModuleError, Resolver, ResolverInput, TaskCommand, Tick,
 };
 use rst_kinematics::{ArmModel, Joint};
-use rst_resolve::shared::{Outcome, StepFrame, Tolerances};
+use rst_resolve::shared::{half_ranges, Outcome, StepFrame, Tolerances};
 use rst_resolve::{Damping, WeightedSolver};
 
 /// The most of a joint's rate limit the step `z` may take: `z` is scaled down as a whole so

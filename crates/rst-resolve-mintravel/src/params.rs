@@ -59,7 +59,6 @@ fn check(field: &str, ok: bool, rule: &str, v: f64) -> Result<(), ModuleError> {
 impl Params {
     /// Check every value.
     pub fn validate(&self) -> Result<(), ModuleError> {
-        let nonneg = |v: f64| v.is_finite() && v >= 0.0;
         check(
             "iterations",
             self.iterations <= 20,
@@ -72,34 +71,11 @@ impl Params {
             "in (0, 1]",
             self.epsilon_fraction,
         )?;
-        check(
-            "damping_threshold",
-            nonneg(self.damping_threshold),
-            "finite and >= 0",
+        rst_resolve::shared::check_tolerances(
             self.damping_threshold,
-        )?;
-        check(
-            "max_damping",
-            nonneg(self.max_damping),
-            "finite and >= 0",
             self.max_damping,
-        )?;
-        check(
-            "condition_warning",
-            self.condition_warning.is_finite() && self.condition_warning > 1.0,
-            "finite and > 1",
             self.condition_warning,
-        )?;
-        check(
-            "residual_tolerance",
-            self.residual_tolerance.is_finite() && self.residual_tolerance > 0.0,
-            "finite and > 0",
             self.residual_tolerance,
-        )?;
-        check(
-            "stop_tolerance_rad",
-            nonneg(self.stop_tolerance_rad),
-            "finite and >= 0",
             self.stop_tolerance_rad,
         )
     }

@@ -48,15 +48,7 @@ impl Nullspace {
                 w.clone()
             }
             CenterWeights::RangeNormalized => {
-                let half: Vec<f64> = arm
-                    .joints()
-                    .iter()
-                    .map(|j| {
-                        let lo = j.low_rad.max(-std::f64::consts::TAU);
-                        let hi = j.high_rad.min(std::f64::consts::TAU);
-                        0.5 * (hi - lo)
-                    })
-                    .collect();
+                let half = rst_resolve::shared::half_ranges(arm.joints());
                 let h_min = half.iter().copied().fold(f64::INFINITY, f64::min);
                 half.iter().map(|h| (h_min / h).powi(2)).collect()
             }

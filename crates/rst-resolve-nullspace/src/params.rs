@@ -91,27 +91,12 @@ impl Params {
                 at_least(&format!("weights[{i}]"), *v, 0.0)?;
             }
         }
-        at_least("damping_threshold", self.damping_threshold, 0.0)?;
-        at_least("max_damping", self.max_damping, 0.0)?;
-        if !(self.condition_warning.is_finite() && self.condition_warning > 1.0) {
-            return Err(invalid(
-                "condition_warning",
-                format!(
-                    "must be finite and > 1, got {}",
-                    rst_core::fmt::short(self.condition_warning)
-                ),
-            ));
-        }
-        if !(self.residual_tolerance.is_finite() && self.residual_tolerance > 0.0) {
-            return Err(invalid(
-                "residual_tolerance",
-                format!(
-                    "must be finite and > 0, got {}",
-                    rst_core::fmt::short(self.residual_tolerance)
-                ),
-            ));
-        }
-        at_least("stop_tolerance_rad", self.stop_tolerance_rad, 0.0)?;
-        Ok(())
+        rst_resolve::shared::check_tolerances(
+            self.damping_threshold,
+            self.max_damping,
+            self.condition_warning,
+            self.residual_tolerance,
+            self.stop_tolerance_rad,
+        )
     }
 }

@@ -61,14 +61,7 @@ impl TaskPriority {
             frame: StepFrame::new(arm, tolerances),
             diagnostics: Diagnostics::default(),
             centers: arm.joints().iter().map(|j| j.center_rad).collect(),
-            half: arm
-                .joints()
-                .iter()
-                .map(|j| {
-                    0.5 * (j.high_rad.min(std::f64::consts::TAU)
-                        - j.low_rad.max(-std::f64::consts::TAU))
-                })
-                .collect(),
+            half: rst_resolve::shared::half_ranges(arm.joints()),
             null: DMatrix::identity(n, n),
             j_level: Matrix6xX::zeros(n),
             j_hat: Matrix6xX::zeros(n),

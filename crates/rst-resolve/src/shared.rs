@@ -25,6 +25,55 @@ pub struct Tolerances {
     pub limit_rates: bool,
 }
 
+/// Check the damping and tolerance fields that the formulations' parameters share, in this
+/// order: `damping_threshold` and `max_damping` finite and `>= 0`, `condition_warning` finite
+/// and `> 1`, `residual_tolerance` finite and `> 0`, `stop_tolerance_rad` finite and `>= 0`.
+/// The error names the field and shows the value (`must be finite and >= 0, got -1`).
+pub fn check_tolerances(
+    damping_threshold: f64,
+    max_damping: f64,
+    condition_warning: f64,
+    residual_tolerance: f64,
+    stop_tolerance_rad: f64,
+) -> Result<(), ModuleError> {
+    let nonneg = |v: f64| v.is_finite() && v >= 0.0;
+    for (field, v, ok, rule) in [
+        (
+            "damping_threshold",
+            damping_threshold,
+            nonneg(damping_threshold),
+            ">= 0",
+        ),
+        ("max_damping", max_damping, nonneg(max_damping), ">= 0"),
+        (
+            "condition_warning",
+            condition_warning,
+            condition_warning.is_finite() && condition_warning > 1.0,
+            "> 1",
+        ),
+        (
+            "residual_tolerance",
+            residual_tolerance,
+            residual_tolerance.is_finite() && residual_tolerance > 0.0,
+            "> 0",
+        ),
+        (
+            "stop_tolerance_rad",
+            stop_tolerance_rad,
+            nonneg(stop_tolerance_rad),
+            ">= 0",
+        ),
+    ] {
+        if !ok {
+            return Err(ModuleError::InvalidParam {
+                field: field.into(),
+                reason: format!("must be finite and {rule}, got {}", rst_core::fmt::short(v)),
+            });
+        }
+    }
+    Ok(())
+}
+
 /// What a formulation's solve found, for [`StepFrame::finish`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Outcome {
@@ -293,6 +342,20 @@ pub fn mark_stops(
         any |= into;
     }
     any
+}
+
+/// Half the range of each joint \[rad\], stop to stop with the stops clipped to +-2 pi (a
+/// continuous joint counts as one turn each way): the normalisation of the joint-centring
+/// criteria (Liegeois' deviation divided by the range).
+pub fn half_ranges(joints: &[Joint]) -> Vec<f64> {
+    joints
+        .iter()
+        .map(|j| {
+            let lo = j.low_rad.max(-std::f64::consts::TAU);
+            let hi = j.high_rad.min(std::f64::consts::TAU);
+            0.5 * (hi - lo)
+        })
+        .collect()
 }
 
 /// The model's joint-rate limits [rad/s], base to tip.
