@@ -46,9 +46,8 @@ pub fn classify(text: &str) -> FileKind {
 /// (`file:line:col: ...`); empty when the file is valid. A RON file pointing at a URDF is
 /// imported with `urdf` over its options.
 pub fn validate_text(path: &Path, text: &str, urdf: &UrdfOptions) -> Vec<String> {
-    if let Err(e) = rst_core::source::check_nesting(&path.display().to_string(), text) {
-        return vec![e.to_string()];
-    }
+    // each loader refuses a text nested past the limit itself, and `classify`'s locator stops
+    // there, so a 100,000-deep file costs no more than a shallow one
     match classify(text) {
         FileKind::Model => validate_model(path, text),
         FileKind::UrdfModel => validate_urdf(path, urdf),

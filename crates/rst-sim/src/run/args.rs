@@ -107,9 +107,7 @@ pub fn command(args: &RunArgs, out: &mut dyn Write) -> anyhow::Result<ExitCode> 
         .ok_or_else(|| UsageError("no scenario file given".into()))?;
     let signals = Signals::install();
     let progress = !args.quiet && std::io::IsTerminal::is_terminal(&std::io::stderr());
-    refuse_a_model(path)?;
-    // an unreadable or invalid scenario is a failure (exit 1), as `validate` reports it
-    let scenario = Scenario::load(path).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let scenario = load_scenario(path)?;
     let result = run(scenario, &args.options(signals.cancel_flag(), progress)?)?;
     if !args.quiet {
         print_summary(out, &result).context("writing the summary")?;
@@ -126,14 +124,19 @@ pub fn command(args: &RunArgs, out: &mut dyn Write) -> anyhow::Result<ExitCode> 
     }
 }
 
-/// A [`UsageError`] when `path` is an arm model (an rst model, a URDF, or a RON file pointing at
-/// one) rather than a scenario, naming the commands that take a model.
-fn refuse_a_model(path: &std::path::Path) -> anyhow::Result<()> {
-    let is_model = rst_urdf::is_urdf_path(path)
-        || rst_core::source::read_text(path).is_ok_and(|text| {
-            crate::validate::classify(&text) != crate::validate::FileKind::Scenario
-        });
-    if is_model {
+/// The scenario at `path`, read once. An arm model (an rst model, a URDF, or a RON file
+/// pointing at one) is a [`UsageError`] that names the commands taking a model; an unreadable or
+/// invalid scenario is a failure (exit 1), with the message `validate` gives.
+fn load_scenario(path: &std::path::Path) -> anyhow::Result<Scenario> {
+    let text = if rst_urdf::is_urdf_path(path) {
+        None
+    } else {
+        let text = rst_core::source::read_text(path)
+            .map_err(|e| anyhow::anyhow!("{}: cannot read scenario file: {}", e.file, e.kind))?;
+        let kind = crate::validate::classify(&text);
+        (kind == crate::validate::FileKind::Scenario).then_some(text)
+    };
+    let Some(text) = text else {
         return Err(UsageError(format!(
             "{p} is an arm model, not a scenario: `rst-sim inspect {p} --q-deg \"q1,...,qn\"` \
              shows its kinematics, `rst-sim validate {p}` checks it, and a scenario names it as an \
@@ -141,6 +144,6 @@ fn refuse_a_model(path: &std::path::Path) -> anyhow::Result<()> {
             p = path.display()
         ))
         .into());
-    }
-    Ok(())
+    };
+    Scenario::from_str(path, &text).map_err(|e| anyhow::anyhow!("{e}"))
 }
