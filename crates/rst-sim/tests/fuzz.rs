@@ -24,29 +24,11 @@
 
 #![allow(clippy::unwrap_used)]
 
+use rst_testkit::starts::SplitMix64 as Rng;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
-
-/// A small, seeded generator (splitmix64): reproducible runs without a dependency.
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    fn below(&mut self, n: usize) -> usize {
-        (self.next() % n.max(1) as u64) as usize
-    }
-    fn pick<'a, T>(&mut self, xs: &'a [T]) -> &'a T {
-        &xs[self.below(xs.len())]
-    }
-}
 
 /// Numbers that hurt: extremes, signed zero, non-finite, integer edges, tiny and negative.
 const NUMBERS: &[&str] = &[
@@ -205,7 +187,7 @@ fn mutate_bytes(rng: &mut Rng, text: &str) -> String {
         let at = rng.below(b.len() + 1);
         match rng.below(5) {
             0 if at < b.len() => b[at] ^= 1 << rng.below(8),
-            1 => b.insert(at, rng.next() as u8),
+            1 => b.insert(at, rng.next_u64() as u8),
             2 if at < b.len() => {
                 b.remove(at);
             }
@@ -223,7 +205,7 @@ fn mutate_bytes(rng: &mut Rng, text: &str) -> String {
 /// Random bytes for `arbitrary`.
 fn entropy(rng: &mut Rng) -> Vec<u8> {
     let n = *rng.pick(&[8, 64, 512, 4096]);
-    (0..n).map(|_| rng.next() as u8).collect()
+    (0..n).map(|_| rng.next_u64() as u8).collect()
 }
 
 /// RON as the loaders read it (newtype variants unwrapped, `Some` implicit).

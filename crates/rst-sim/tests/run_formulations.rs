@@ -271,15 +271,6 @@ fn minimum_travel_moves_the_joints_less_than_whitney_unity_over_run1() {
     assert!(text.contains(q0));
     let arm = rst_testkit::k1607();
     let base = [78.0, 63.0, 59.0, -117.0, 99.0, -64.0, 123.0];
-    // a fixed pseudo-random sequence (splitmix64): reproducible starts
-    let mut state = 17u64;
-    let mut next = || {
-        state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) as f64 / u64::MAX as f64) * 2.0 - 1.0
-    };
     let travel = |resolver: &str, start: &[f64]| -> (f64, String) {
         let q = start
             .iter()
@@ -300,19 +291,11 @@ fn minimum_travel_moves_the_joints_less_than_whitney_unity_over_run1() {
         (a.joint_travel_rad.iter().sum(), a.status.clone())
     };
     let (mut whitney, mut min_travel, mut fewer) = (0.0, 0.0, 0);
-    let mut starts = 0;
-    while starts < 16 {
-        let start: Vec<f64> = base.iter().map(|v| v + 20.0 * next()).collect();
-        let inside = start.iter().zip(arm.joints()).all(|(v, j)| {
-            let r = v.to_radians();
-            r > j.low_rad + 0.1 && r < j.high_rad - 0.1
-        });
-        if !inside {
-            continue;
-        }
-        starts += 1;
-        let (w, ws) = travel("Whitney(weights: Unity)", &start);
-        let (m, ms) = travel("MinTravel()", &start);
+    // a fixed pseudo-random sequence: reproducible starts
+    let starts = rst_testkit::starts::starts_around(&arm, &base, 20.0, 0.1, 16, 17);
+    for (k, start) in starts.iter().enumerate() {
+        let (w, ws) = travel("Whitney(weights: Unity)", start);
+        let (m, ms) = travel("MinTravel()", start);
         assert_eq!(
             (ws.as_str(), ms.as_str()),
             ("arrived", "arrived"),
@@ -322,7 +305,8 @@ fn minimum_travel_moves_the_joints_less_than_whitney_unity_over_run1() {
         min_travel += m;
         fewer += usize::from(m < w);
         println!(
-            "start {starts}: travel {:.2} deg (Whitney unity) vs {:.2} deg (minimum travel)",
+            "start {}: travel {:.2} deg (Whitney unity) vs {:.2} deg (minimum travel)",
+            k + 1,
             w.to_degrees(),
             m.to_degrees()
         );

@@ -5,6 +5,7 @@ pub mod alloc;
 pub mod bench;
 mod drive;
 pub mod resolver_suite;
+pub mod starts;
 
 pub use drive::{pose_jacobian, step_at_rest, ResolverDriver};
 

@@ -131,27 +131,8 @@ fn scenario_text(base: &str, q_deg: &[f64], resolver: &str, path: usize) -> Stri
 /// Start poses around Run 1's: each joint within +-20 deg of it and 0.1 rad inside its stops,
 /// from a fixed pseudo-random sequence (the same for every formulation).
 pub fn starts(n: usize) -> Vec<Vec<f64>> {
-    let arm = rst_testkit::k1607();
     let base = [78.0, 63.0, 59.0, -117.0, 99.0, -64.0, 123.0];
-    let mut state = 1u64;
-    let mut next = || {
-        state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) as f64 / u64::MAX as f64) * 2.0 - 1.0
-    };
-    let mut out = Vec::with_capacity(n);
-    while out.len() < n {
-        let q: Vec<f64> = base.iter().map(|v| v + 20.0 * next()).collect();
-        if q.iter().zip(arm.joints()).all(|(v, j)| {
-            let r = v.to_radians();
-            r > j.low_rad + 0.1 && r < j.high_rad - 0.1
-        }) {
-            out.push(q);
-        }
-    }
-    out
+    rst_testkit::starts::starts_around(&rst_testkit::k1607(), &base, 20.0, 0.1, n, 1)
 }
 
 /// One run's metrics.
