@@ -26,15 +26,10 @@ fn documented() -> Vec<(i32, bool)> {
 /// A copy of the dual-arm scenario in `dir` with `edits` applied (each `from` once).
 fn dual_arm_with(dir: &Path, name: &str, edits: &[(&str, &str)]) -> String {
     let root = rst_testkit::workspace_root();
-    let mut text = std::fs::read_to_string(root.join("scenarios/dual_arm.ron")).unwrap();
+    let text = std::fs::read_to_string(root.join("scenarios/dual_arm.ron")).unwrap();
     let arms = root.join("scenarios/arms");
-    text = text.replace("\"arms/", &format!("\"{}/", arms.display()));
-    for (from, to) in edits {
-        assert_eq!(text.matches(from).count(), 1, "{from}");
-        text = text.replacen(from, to, 1);
-    }
-    let path = dir.join(name);
-    std::fs::write(&path, text).unwrap();
+    let text = text.replace("\"arms/", &format!("\"{}/", arms.display()));
+    let path = write(dir, name, &edit(&text, edits));
     path.to_str().unwrap().to_string()
 }
 

@@ -6,7 +6,7 @@
 #![allow(clippy::unwrap_used)]
 
 use crate::run_support::*;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// A one-arm K-1607 scenario: a 0.14 m goal-oriented move at 12.5 Hz, Whitney's law, the
 /// simulated arm. Tests edit it with [`edit`].
@@ -32,23 +32,6 @@ fn base_scenario() -> String {
 "#,
         model.display()
     )
-}
-
-/// `text` with each `(from, to)` replaced; each `from` must occur exactly once.
-fn edit(text: &str, edits: &[(&str, &str)]) -> String {
-    let mut out = text.to_string();
-    for (from, to) in edits {
-        assert_eq!(out.matches(from).count(), 1, "`{from}` in\n{out}");
-        out = out.replacen(from, to, 1);
-    }
-    out
-}
-
-/// Write `text` as `name` in `dir`; return its path.
-fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
-    let path = dir.join(name);
-    std::fs::write(&path, text).unwrap();
-    path
 }
 
 /// `rst-sim validate FILE`: the exit code and stderr.

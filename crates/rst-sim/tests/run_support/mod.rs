@@ -186,3 +186,20 @@ pub fn error_line(stderr: &str) -> &str {
         .find(|l| l.starts_with("error:"))
         .unwrap_or_else(|| panic!("no error line in stderr:\n{stderr}"))
 }
+
+/// `text` with each `(from, to)` replaced; each `from` must occur exactly once.
+pub fn edit(text: &str, edits: &[(&str, &str)]) -> String {
+    let mut out = text.to_string();
+    for (from, to) in edits {
+        assert_eq!(out.matches(from).count(), 1, "`{from}` in\n{out}");
+        out = out.replacen(from, to, 1);
+    }
+    out
+}
+
+/// Write `text` as `name` in `dir`; return its path.
+pub fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    path
+}
