@@ -277,10 +277,16 @@ pub struct GoalOriented {
 impl GoalOriented {
     /// A single-goal source for `model` (goal in its `base` frame). Validates `params`.
     pub fn new(model: &ArmModel, params: &Params) -> Result<Self, ModuleError> {
+        Self::for_dof(model.dof(), params)
+    }
+
+    /// A single-goal source for `dof` joints (0 for an object: a coordinator's command of the
+    /// object pose, `base` being `world`). Validates `params`.
+    pub fn for_dof(dof: usize, params: &Params) -> Result<Self, ModuleError> {
         params.validate()?;
         Ok(Self::build(
             "goal",
-            model,
+            dof,
             vec![params.goal_in_base.to_isometry()],
             params.motion(),
         ))
@@ -288,24 +294,24 @@ impl GoalOriented {
 
     /// A waypoint source for `model`. Validates `params`.
     pub fn waypoints(model: &ArmModel, params: &WaypointParams) -> Result<Self, ModuleError> {
+        Self::waypoints_for_dof(model.dof(), params)
+    }
+
+    /// A waypoint source for `dof` joints (0 for an object). Validates `params`.
+    pub fn waypoints_for_dof(dof: usize, params: &WaypointParams) -> Result<Self, ModuleError> {
         params.validate()?;
         Ok(Self::build(
             "waypoints",
-            model,
+            dof,
             params.goals.iter().map(PoseSpec::to_isometry).collect(),
             params.motion(),
         ))
     }
 
-    fn build(
-        kind: &'static str,
-        model: &ArmModel,
-        goals: Vec<Isometry3<f64>>,
-        motion: Motion,
-    ) -> Self {
+    fn build(kind: &'static str, dof: usize, goals: Vec<Isometry3<f64>>, motion: Motion) -> Self {
         Self {
             kind,
-            dof: model.dof(),
+            dof,
             goals,
             motion,
             index: 0,

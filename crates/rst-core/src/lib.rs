@@ -12,7 +12,8 @@ pub use messages::{
     PoseJacobian, Reasons, ResolverDiagnostics, TaskCommand, TaskMask,
 };
 pub use roles::{
-    CommandSource, Diagnostics, Module, ModuleError, Plant, Resolver, ResolverInput,
+    CommandSource, CoordinatedInputs, CoordinatedJointOutputs, CoordinatedOutputs, Coordinator,
+    Diagnostics, JointCoordinator, Module, ModuleError, Plant, Resolver, ResolverInput,
     StateKinematics,
 };
 

@@ -43,6 +43,17 @@ pub enum ModuleError {
         /// What happened.
         message: String,
     },
+    /// A coordinated task can no longer be held: a bound the coordination checks every cycle
+    /// was exceeded (for example the grasp of one arm drifted from the object beyond its
+    /// tolerance). The message says which arm and which limit. Stops the run (`rst-sim` exits
+    /// with code 9).
+    #[error("{kind}: {message}")]
+    BoundExceeded {
+        /// The module kind.
+        kind: &'static str,
+        /// Which arm, which bound, by how much, and what limits that arm.
+        message: String,
+    },
     /// A module-specific error.
     #[error(transparent)]
     Other(#[from] Box<dyn std::error::Error + Send + Sync + 'static>),
@@ -137,5 +148,80 @@ pub trait Plant: Module {
         tick: &Tick,
         cmd: &JointCommand,
         out: &mut PlantOutput,
+    ) -> Result<(), ModuleError>;
+}
+
+/// What a [`Coordinator`] reads of the arms it coordinates in one cycle, in the order it was
+/// built for: each arm's state at the cycle's tick and the kinematics of its sensed state.
+pub trait CoordinatedInputs {
+    /// Number of arms.
+    fn arms(&self) -> usize;
+    /// Arm `arm`'s state at the tick (the plant's output of the previous tick).
+    fn state(&self, arm: usize) -> &PlantOutput;
+    /// POR pose and Jacobian of arm `arm`'s sensed state, in its `base`.
+    fn kinematics(&self, arm: usize) -> &PoseJacobian;
+}
+
+/// Where a [`Coordinator`] writes each arm's task command.
+pub trait CoordinatedOutputs {
+    /// Number of arms.
+    fn arms(&self) -> usize;
+    /// Arm `arm`'s task command of the tick (its POR twist in its `base`).
+    fn command(&mut self, arm: usize) -> &mut TaskCommand;
+}
+
+/// Coordination of several arms: every arm's state and kinematics -> every arm's task command,
+/// in place of their command sources (for example arms holding one object). It also writes
+/// the command of what it coordinates (the object's twist, status and errors) to `object`.
+pub trait Coordinator: Module {
+    /// Number of arms it was built for.
+    fn arms(&self) -> usize;
+    /// Compute every arm's task command of `tick`.
+    fn step(
+        &mut self,
+        tick: &Tick,
+        input: &dyn CoordinatedInputs,
+        object: &mut TaskCommand,
+        out: &mut dyn CoordinatedOutputs,
+    ) -> Result<(), ModuleError>;
+}
+
+/// Where a [`JointCoordinator`] writes each arm's commands: its joint command (what its plant
+/// executes) and its task command (the arm's share of the coordinated task, for the recorder
+/// and the stop rule).
+pub trait CoordinatedJointOutputs {
+    /// Number of arms.
+    fn arms(&self) -> usize;
+    /// Arm `arm`'s share of the tick's task: the POR twist in its `base` that its joint rates
+    /// give, `J_i qd_i` (m/s, rad/s, linear first), with the coordinated task's status, goal
+    /// (the arm's grasp target at the object's goal, in its `base`) and remaining errors, as a
+    /// [`Coordinator`] writes them.
+    fn command(&mut self, arm: usize) -> &mut TaskCommand;
+    /// Arm `arm`'s joint command of the tick: its joint rates \[rad/s\] (sized by its dof) and
+    /// the diagnostics of the solve that gave them.
+    fn joint_command(&mut self, arm: usize) -> &mut JointCommand;
+}
+
+/// Coordination and redundancy resolution of several arms at once: every arm's state and
+/// kinematics -> every arm's joint command, in place of their command sources and resolvers
+/// (for example the stacked task of arms holding one object, resolved over all their joints
+/// together, which the per-arm [`Resolver`] cannot express). It also writes the command of
+/// what it coordinates (the object's twist, status and errors) to `object`, and each arm's
+/// share of the task (the twist its joint rates give) beside its joint command.
+pub trait JointCoordinator: Module {
+    /// Number of arms it was built for.
+    fn arms(&self) -> usize;
+
+    /// Which diagnostics must be exact (set before `start`; default [`Diagnostics::Cheap`]),
+    /// as for a [`Resolver`]. A coordinator without a cheaper path ignores it.
+    fn set_diagnostics(&mut self, _diagnostics: Diagnostics) {}
+
+    /// Compute every arm's joint command and task share of `tick`, and the object's command.
+    fn step(
+        &mut self,
+        tick: &Tick,
+        input: &dyn CoordinatedInputs,
+        object: &mut TaskCommand,
+        out: &mut dyn CoordinatedJointOutputs,
     ) -> Result<(), ModuleError>;
 }

@@ -65,7 +65,8 @@ impl std::fmt::Display for SinkPhase {
 }
 
 /// Why a run stopped early or could not start. Module ids are `"<arm>/<role>"`, e.g.
-/// `"left/resolver"` (roles: `command`, `resolver`, `plant`); the sink's id is `"sink"`.
+/// `"left/resolver"` (roles: `kinematics`, `command`, `resolver`, `plant`); the coordinator of
+/// a cooperative graph is `"coordinator"`; the sink's id is `"sink"`.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum ExecError {
@@ -80,10 +81,12 @@ pub enum ExecError {
     /// The graph of nodes is not valid (checked before tick 0).
     #[error("invalid graph: {0}")]
     Graph(Box<crate::graph::GraphError>),
-    /// A module returned an error (from `start`, `initial`, `step` or `stop`).
+    /// A module returned an error (from `start`, `initial`, `step` or `stop`). The module's
+    /// error is kept as it was returned (for example a
+    /// [`ModuleError::BoundExceeded`]); see [`ExecError::module_error`].
     #[error("{id} failed at tick {tick}: {source}")]
     Module {
-        /// `"<arm>/<role>"`.
+        /// `"<arm>/<role>"`, or `"coordinator"`.
         id: String,
         /// The tick of the failing call (`start` and `initial`: 0; `stop`: the ticks run).
         tick: u64,
@@ -180,6 +183,15 @@ pub enum ExecError {
 }
 
 impl ExecError {
+    /// The module's own error, for [`ExecError::Module`] (for example to tell a
+    /// [`ModuleError::BoundExceeded`] of a coordinator from other failures).
+    pub fn module_error(&self) -> Option<&ModuleError> {
+        match self {
+            Self::Module { source, .. } => Some(source),
+            _ => None,
+        }
+    }
+
     /// The tick the error belongs to, when it has one.
     pub fn tick(&self) -> Option<u64> {
         match self {

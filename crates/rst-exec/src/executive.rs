@@ -2,6 +2,7 @@
 //! of the error a failed run reports.
 
 use crate::arm::ArmModules;
+use crate::coordinated::CooperativeModules;
 use crate::driver::{
     bad_output, guarded, module_failure, sink_failure, Failure, InitialValues, LoopContext,
 };
@@ -62,37 +63,24 @@ impl Executive {
     /// (at least one; ids unique, non-empty, without `/`; dof > 0).
     pub fn new(config: ExecConfig, arms: Vec<ArmModules>) -> Result<Self, ExecError> {
         config.validate()?;
-        if arms.is_empty() {
-            return Err(ExecError::Config {
-                field: "arms".into(),
-                reason: "a run needs at least one arm".into(),
-            });
-        }
-        for (i, arm) in arms.iter().enumerate() {
-            let field = || format!("arms[{i}].id");
-            if arm.id.is_empty() || arm.id.contains('/') {
-                return Err(ExecError::Config {
-                    field: field(),
-                    reason: format!("`{}` must be non-empty and must not contain `/`", arm.id),
-                });
-            }
-            if arms[..i].iter().any(|a| a.id == arm.id) {
-                return Err(ExecError::Config {
-                    field: field(),
-                    reason: format!("two arms are named `{}`", arm.id),
-                });
-            }
-            if arm.dof == 0 {
-                return Err(ExecError::Config {
-                    field: format!("arms[{i}].dof"),
-                    reason: "an arm needs at least one joint".into(),
-                });
-            }
-        }
+        let list: Vec<(&str, usize)> = arms.iter().map(|a| (a.id.as_str(), a.dof)).collect();
+        check_arms(&list)?;
         let mut graph = GraphBuilder::new();
         for arm in arms {
             arm.add_to(&mut graph);
         }
+        Self::from_graph(config, graph)
+    }
+
+    /// The cooperative graph of `modules` (see [`CooperativeModules::add_to`]): one coordinator
+    /// commanding every arm. Checks `config` and the arms as [`new`](Self::new) does, and that
+    /// the coordinator was built for this number of arms ([`ExecError::Config`]). The
+    /// coordinator's failures are reported as node `coordinator`; the sink gets its object
+    /// command as the task tap `object` ([`CycleSink::cycle_with_tasks`]).
+    pub fn cooperative(config: ExecConfig, modules: CooperativeModules) -> Result<Self, ExecError> {
+        config.validate()?;
+        let mut graph = GraphBuilder::new();
+        modules.add_to(&mut graph)?;
         Self::from_graph(config, graph)
     }
 
@@ -163,6 +151,7 @@ impl Executive {
                     }
                 })
                 .collect(),
+            tasks: self.graph.tasks().map(|t| t.id.clone()).collect(),
         }
     }
 
@@ -309,6 +298,39 @@ impl Executive {
         }
         RunOutcome { report, error }
     }
+}
+
+/// The checks of a run's arms, `(id, dof)` in order: at least one; ids non-empty, without `/`
+/// and unique; dof > 0.
+pub(crate) fn check_arms(arms: &[(&str, usize)]) -> Result<(), ExecError> {
+    if arms.is_empty() {
+        return Err(ExecError::Config {
+            field: "arms".into(),
+            reason: "a run needs at least one arm".into(),
+        });
+    }
+    for (i, &(id, dof)) in arms.iter().enumerate() {
+        let field = || format!("arms[{i}].id");
+        if id.is_empty() || id.contains('/') {
+            return Err(ExecError::Config {
+                field: field(),
+                reason: format!("`{id}` must be non-empty and must not contain `/`"),
+            });
+        }
+        if arms[..i].iter().any(|&(other, _)| other == id) {
+            return Err(ExecError::Config {
+                field: field(),
+                reason: format!("two arms are named `{id}`"),
+            });
+        }
+        if dof == 0 {
+            return Err(ExecError::Config {
+                field: format!("arms[{i}].dof"),
+                reason: "an arm needs at least one joint".into(),
+            });
+        }
+    }
+    Ok(())
 }
 
 fn initial_values(graph: &mut Graph) -> Result<InitialValues, Failure> {

@@ -1,8 +1,9 @@
-//! The graph a run executes: nodes with typed ports, edges between them, and the arms whose
-//! cycles the sink records. [`GraphBuilder::build`] checks it before tick 0: every input
-//! connected exactly once, the types of both ends equal, every loop crossing a delayed
-//! (feedback) edge whose producer gives an initial value, no output left without a consumer
-//! unless it is declared optional. A violation is a [`GraphError`] naming the nodes and ports.
+//! The graph a run executes: nodes with typed ports, edges between them, the arms whose
+//! cycles the sink records and the further task commands it records with them (task taps).
+//! [`GraphBuilder::build`] checks it before tick 0: every input connected exactly once, the
+//! types of both ends equal, every loop crossing a delayed (feedback) edge whose producer gives
+//! an initial value, no output left without a consumer unless it is declared optional or
+//! tapped. A violation is a [`GraphError`] naming the nodes and ports.
 
 use crate::node::{Node, Ports, Source};
 use crate::report::Role;
@@ -63,7 +64,8 @@ pub struct ArmTap {
     pub id: String,
     /// Number of joints.
     pub dof: usize,
-    /// Kinds of the arm's command source, resolver and plant (in [`Role::ALL`] order).
+    /// Kinds of the arm's command source (or of the coordinator that commands it), resolver and
+    /// plant (in [`Role::ALL`] order).
     pub kinds: [&'static str; 3],
     /// A `PlantOutput` output with an initial value: the cycle of tick `k` records its value
     /// of tick `k - 1` (the state at `k`), or its initial value at tick 0.
@@ -73,6 +75,28 @@ pub struct ArmTap {
     pub command: PortRef,
     /// A `JointCommand` output: the cycle records its value of tick `k`.
     pub joint_command: PortRef,
+}
+
+/// A further `TaskCommand` output the sink records every cycle besides the arms' taps (for
+/// example the object command of a coordinator): the cycle of tick `k` gets its value of tick
+/// `k`, in [`CycleSink::cycle_with_tasks`](crate::CycleSink::cycle_with_tasks).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct TaskTap {
+    /// Id of the tap: unique among the task taps, distinct from every arm id, non-empty,
+    /// without `/` (a recorder may name topics after it, `/<id>/...`).
+    pub id: String,
+    /// A `TaskCommand` output.
+    pub port: PortRef,
+}
+
+impl TaskTap {
+    /// Task tap `id` on output `port`.
+    pub fn new(id: impl Into<String>, port: PortRef) -> Self {
+        Self {
+            id: id.into(),
+            port,
+        }
+    }
 }
 
 /// A graph that is not valid.
@@ -181,6 +205,24 @@ pub enum GraphError {
         /// What is wrong.
         reason: String,
     },
+    /// A task tap on an output that is not a `TaskCommand`.
+    #[error("task tap `{tap}`: {port} must be {expected}")]
+    BadTaskTap {
+        /// The task tap's id.
+        tap: String,
+        /// The port, `node.port`.
+        port: String,
+        /// What it must be.
+        expected: &'static str,
+    },
+    /// A task tap id that is empty, contains `/`, is repeated or is an arm's id.
+    #[error("task tap `{tap}`: {reason}")]
+    BadTaskTapId {
+        /// The task tap's id.
+        tap: String,
+        /// What is wrong.
+        reason: String,
+    },
 }
 
 struct EdgeSpec {
@@ -189,13 +231,14 @@ struct EdgeSpec {
     delayed: bool,
 }
 
-/// Builds a [`Graph`]: add nodes, connect their ports, name the arms' taps, then
-/// [`build`](Self::build), which checks everything.
+/// Builds a [`Graph`]: add nodes, connect their ports, name the arms' taps and any task taps,
+/// then [`build`](Self::build), which checks everything.
 #[derive(Default)]
 pub struct GraphBuilder {
     nodes: Vec<(NodeInfo, Box<dyn Node>)>,
     edges: Vec<EdgeSpec>,
     arms: Vec<ArmTap>,
+    tasks: Vec<TaskTap>,
 }
 
 impl fmt::Debug for GraphBuilder {
@@ -207,6 +250,7 @@ impl fmt::Debug for GraphBuilder {
             )
             .field("edges", &self.edges.len())
             .field("arms", &self.arms)
+            .field("tasks", &self.tasks)
             .finish()
     }
 }
@@ -253,6 +297,13 @@ impl GraphBuilder {
         self
     }
 
+    /// Record a further task command every cycle (see [`TaskTap`]); the sink gets the task
+    /// taps in the order they were added. A tapped output counts as consumed.
+    pub fn task_tap(&mut self, tap: TaskTap) -> &mut Self {
+        self.tasks.push(tap);
+        self
+    }
+
     /// Check the graph and order its nodes.
     pub fn build(self) -> Result<Graph, GraphError> {
         build(self)
@@ -287,11 +338,18 @@ pub(crate) struct GraphArm {
     pub(crate) joint_command: (usize, usize),
 }
 
+/// A task tap of a checked graph: the tapped output as (node index, output index).
+pub(crate) struct GraphTask {
+    pub(crate) tap: TaskTap,
+    pub(crate) port: (usize, usize),
+}
+
 /// A checked graph, its nodes in an order that computes every non-delayed edge's producer
 /// before its consumer.
 pub struct Graph {
     pub(crate) nodes: Vec<GraphNode>,
     pub(crate) arms: Vec<GraphArm>,
+    pub(crate) tasks: Vec<GraphTask>,
 }
 
 impl fmt::Debug for Graph {
@@ -301,6 +359,10 @@ impl fmt::Debug for Graph {
             .field(
                 "arms",
                 &self.arms.iter().map(|a| &a.tap.id).collect::<Vec<_>>(),
+            )
+            .field(
+                "tasks",
+                &self.tasks.iter().map(|t| &t.tap.id).collect::<Vec<_>>(),
             )
             .finish()
     }
@@ -315,6 +377,11 @@ impl Graph {
     /// The arms' taps, in the order the sink gets their cycles.
     pub fn arms(&self) -> impl Iterator<Item = &ArmTap> {
         self.arms.iter().map(|a| &a.tap)
+    }
+
+    /// The task taps, in the order the sink gets their task commands.
+    pub fn tasks(&self) -> impl Iterator<Item = &TaskTap> {
+        self.tasks.iter().map(|t| &t.tap)
     }
 }
 
@@ -333,7 +400,12 @@ fn names(ports: &[crate::node::PortDecl]) -> String {
 type Producers = Vec<Vec<Option<(usize, usize, bool, PortRef)>>>;
 
 fn build(b: GraphBuilder) -> Result<Graph, GraphError> {
-    let GraphBuilder { nodes, edges, arms } = b;
+    let GraphBuilder {
+        nodes,
+        edges,
+        arms,
+        tasks,
+    } = b;
     let ports: Vec<Ports> = nodes.iter().map(|(_, n)| n.ports()).collect();
     for (i, (info, _)) in nodes.iter().enumerate() {
         if nodes[..i].iter().any(|(o, _)| o.id == info.id) {
@@ -504,6 +576,35 @@ fn build(b: GraphBuilder) -> Result<Graph, GraphError> {
             joint_command,
         });
     }
+    let mut graph_tasks: Vec<GraphTask> = Vec::with_capacity(tasks.len());
+    for tap in tasks {
+        let bad_id = |reason: &str| GraphError::BadTaskTapId {
+            tap: tap.id.clone(),
+            reason: reason.into(),
+        };
+        if tap.id.is_empty() || tap.id.contains('/') {
+            return Err(bad_id(
+                "a task tap id must be non-empty and must not contain `/`",
+            ));
+        }
+        if graph_tasks.iter().any(|t| t.tap.id == tap.id) {
+            return Err(bad_id("two task taps have this id"));
+        }
+        if graph_arms.iter().any(|a| a.tap.id == tap.id) {
+            return Err(bad_id("an arm has this id"));
+        }
+        let place = || format!("task tap `{}`", tap.id);
+        let (n, p) = find_port(&place, &tap.port, true)?;
+        if ports[n].outputs[p].ty != crate::node::MsgType::of::<TaskCommand>() {
+            return Err(GraphError::BadTaskTap {
+                tap: tap.id.clone(),
+                port: tap.port.to_string(),
+                expected: "a TaskCommand output",
+            });
+        }
+        tapped[n][p] = true;
+        graph_tasks.push(GraphTask { tap, port: (n, p) });
+    }
     for (n, list) in consumers.iter().enumerate() {
         for (p, c) in list.iter().enumerate() {
             let decl = &ports[n].outputs[p];
@@ -565,9 +666,13 @@ fn build(b: GraphBuilder) -> Result<Graph, GraphError> {
             t.0 = at[t.0];
         }
     }
+    for task in &mut graph_tasks {
+        task.port.0 = at[task.port.0];
+    }
     Ok(Graph {
         nodes: ordered,
         arms: graph_arms,
+        tasks: graph_tasks,
     })
 }
 

@@ -7,9 +7,9 @@
 //! 0 and reused: a tick allocates nothing.
 //!
 //! The role traits of `rst-core` become nodes through the adapters in `arm.rs`
-//! ([`KinematicsNode`](crate::KinematicsNode) and the others); a node
-//! that does not fit a role (a coordinator reading every arm's state) implements [`Node`]
-//! itself.
+//! ([`KinematicsNode`](crate::KinematicsNode) and the others) and in `coordinated.rs`
+//! ([`CoordinatorNode`](crate::CoordinatorNode), a `Coordinator` of several arms); a node
+//! that does not fit a role implements [`Node`] itself.
 
 use crate::check::Bad;
 use rst_core::{Diagnostics, Message, ModuleError, Tick};
@@ -231,6 +231,13 @@ impl<'a> Outputs<'a> {
             .as_any()
             .downcast_ref::<T>()
             .expect("output types are checked when the graph is built")
+    }
+
+    /// The outputs `0..mid` and `mid..` apart, to write two of them at once (output `mid + i`
+    /// is output `i` of the second part).
+    pub fn split_at_mut(&mut self, mid: usize) -> (Outputs<'_>, Outputs<'_>) {
+        let (first, second) = self.0.split_at_mut(mid);
+        (Outputs(first), Outputs(second))
     }
 }
 

@@ -10,7 +10,7 @@ use rst_core::{CommandStatus, PlantOutput};
 use std::fmt;
 use std::time::Duration;
 
-/// The role of a module in an arm.
+/// The role of a module in an arm, or of a node of several arms.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Role {
     /// A `StateKinematics`: the POR pose and Jacobian of the sensed state.
@@ -21,6 +21,9 @@ pub enum Role {
     Resolver,
     /// A `Plant`.
     Plant,
+    /// A `Coordinator`: one node for several arms, in place of their command sources (node id
+    /// `"coordinator"`, no arm).
+    Coordinator,
     /// A node of another kind (for example a coordinator of several arms).
     Node,
 }
@@ -37,6 +40,7 @@ impl Role {
             Self::Command => "command",
             Self::Resolver => "resolver",
             Self::Plant => "plant",
+            Self::Coordinator => "coordinator",
             Self::Node => "node",
         }
     }
@@ -102,7 +106,8 @@ impl fmt::Display for EndReason {
 pub struct ArmReport {
     /// The arm id.
     pub id: String,
-    /// Module kinds, in [`Role::ALL`] order (command source, resolver, plant).
+    /// Module kinds, in [`Role::ALL`] order (command source, resolver, plant; in the
+    /// cooperative graph the coordinator's kind in place of the command source's).
     pub kinds: [&'static str; 3],
     /// The command status of the last complete tick (`Idle` when no tick completed).
     pub status: CommandStatus,
@@ -129,7 +134,7 @@ impl ArmReport {
 /// its last one (only with [`ExecConfig::alloc_probe`](crate::ExecConfig::alloc_probe)).
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct StageAllocations {
-    /// `"<arm>/<role>"`, `"sink"` or `"driver"` (the tick loop on the calling thread; in
+    /// The node id (`"<arm>/<role>"`, `"coordinator"`), `"sink"` or `"driver"` (the tick loop on the calling thread; in
     /// `Threads::Single` it runs every module and the sink).
     pub stage: String,
     /// Ticks after the first one that the stage completed (the measured window).
@@ -157,7 +162,7 @@ pub struct DurationStats {
 /// Execution time of one module's calls.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ModuleTiming {
-    /// The arm id.
+    /// The arm id (empty for a node of several arms, such as a coordinator).
     pub arm: String,
     /// The module's role.
     pub role: Role,
@@ -181,7 +186,8 @@ pub struct TimingReport {
     pub cycle: DurationStats,
     /// Real-time only: how late each cycle started after its deadline.
     pub start_jitter: Option<DurationStats>,
-    /// Per arm and role, in arm order then [`Role::ALL`] order.
+    /// Per node, in the graph's execution order (for the per-arm graph: arm by arm, kinematics
+    /// then [`Role::ALL`] order).
     pub modules: Vec<ModuleTiming>,
     /// Time in the sink's `cycle` calls (`None` when the sink does not record).
     pub sink: Option<DurationStats>,
@@ -299,7 +305,12 @@ impl fmt::Display for TimingReport {
             )
         };
         for m in &self.modules {
-            row(f, &format!("{}/{}", m.arm, m.role), m.kind, &m.step)?;
+            if m.arm.is_empty() {
+                // a node of several arms (a coordinator): its role is its name
+                row(f, m.role.as_str(), m.kind, &m.step)?;
+            } else {
+                row(f, &format!("{}/{}", m.arm, m.role), m.kind, &m.step)?;
+            }
         }
         if let Some(s) = &self.sink {
             row(f, "sink", "", s)?;

@@ -1,9 +1,10 @@
 //! `Threads::Single`: every node and the sink on the calling thread.
 //!
 //! Within tick `k` the nodes step in the graph's execution order (every same-tick producer
-//! before its consumers), then the sink gets every arm's cycle. Each node writes into one
-//! persistent set of output buffers, exactly as in `Threads::PerStage` (where each node's
-//! thread owns its outputs and sends copies), so both drivers give bit-identical results. A
+//! before its consumers), then the sink gets every arm's cycle and the task taps' commands of
+//! `k`. Each node writes into one persistent set of output buffers, exactly as in
+//! `Threads::PerStage` (where each node's thread owns its outputs and sends copies), so both
+//! drivers give bit-identical results. A
 //! feedback edge reads a second buffer, the producer's output of the previous tick, which is
 //! copied from the current one after the sink took the tick (or holds the initial value at
 //! tick 0).
@@ -46,6 +47,7 @@ pub(crate) fn run<'s>(
         .iter()
         .map(|a| ArmCycle::zeros(a.tap.dof))
         .collect();
+    let mut tasks: Vec<TaskCommand> = graph.tasks.iter().map(|_| TaskCommand::default()).collect();
     let mut hists: Vec<Histogram> = graph.nodes.iter().map(|_| Histogram::new()).collect();
     let mut sink_hist = Histogram::new();
     let mut tracks = vec![StatusTrack::new(); graph.arms.len()];
@@ -101,8 +103,12 @@ pub(crate) fn run<'s>(
                     .joint_command
                     .copy_from_msg(downcast::<JointCommand>(current[n][p].as_ref()));
             }
+            for (task, tap) in tasks.iter_mut().zip(&graph.tasks) {
+                let (n, p) = tap.port;
+                task.copy_from_msg(downcast::<TaskCommand>(current[n][p].as_ref()));
+            }
             let mut lap = Lap::start(timed);
-            let r = guarded(|| sink.cycle(&tick, &cycles));
+            let r = guarded(|| sink.cycle_with_tasks(&tick, &cycles, &tasks));
             lap.lap(&mut sink_hist);
             if let Err(f) = r {
                 failures.push(sink_failure(SinkPhase::Cycle, k, f));

@@ -15,7 +15,8 @@
 //! `k + 1`: nodes run in parallel where the graph allows and in lockstep. The sink runs behind
 //! the nodes by at most a tick (back-pressure through its bounded inputs); it records cycle `k`
 //! once every arm's state at `k + 1` arrived, so that every step of tick `k` succeeded, as in
-//! the single-threaded driver.
+//! the single-threaded driver. The task taps' commands reach the sink over bounded edges of
+//! their own, like the arms' task commands, and go with the cycle of their tick.
 //!
 //! Shutdown: a thread that ends, normally or with a failure, drops its channel ends. Every peer
 //! blocked on one of them is released with "disconnected" and ends too (after receiving what
@@ -85,12 +86,19 @@ struct SinkInputs {
     joint_command: Inlet<Buf>,
 }
 
+/// Every input of the sink stage: per arm its taps, then per task tap its task command.
+#[derive(Default)]
+struct SinkWires {
+    arms: Vec<SinkInputs>,
+    tasks: Vec<Inlet<Buf>>,
+}
+
 /// Build every channel of the run.
 fn wire(
     graph: &Graph,
     initial: &InitialValues,
     recording: bool,
-) -> (Vec<NodeWires>, DriverWires, Vec<SinkInputs>) {
+) -> (Vec<NodeWires>, DriverWires, SinkWires) {
     let n = graph.nodes.len();
     let mut nodes: Vec<NodeWires> = Vec::with_capacity(n);
     let mut tick_txs = Vec::with_capacity(n);
@@ -139,15 +147,19 @@ fn wire(
         nodes[n].outputs[p].push(Send1 { outlet, delayed });
         inlet
     };
-    let mut sink = Vec::new();
+    let mut sink = SinkWires::default();
     if recording {
         for arm in &graph.arms {
             let id = &arm.tap.id;
-            sink.push(SinkInputs {
+            sink.arms.push(SinkInputs {
                 state: tap(arm.state, format!("sink.{id}/state"), true),
                 command: tap(arm.command, format!("sink.{id}/command"), false),
                 joint_command: tap(arm.joint_command, format!("sink.{id}/joint_command"), false),
             });
+        }
+        for task in &graph.tasks {
+            let name = format!("sink.{}", task.tap.id);
+            sink.tasks.push(tap(task.port, name, false));
         }
     }
     let commands = graph
@@ -311,7 +323,7 @@ fn node_stage(
 
 fn sink_stage(
     sink: &mut (dyn CycleSink + '_),
-    inputs: Vec<SinkInputs>,
+    wires: SinkWires,
     dofs: Vec<usize>,
     dt_s: f64,
     probe: Option<fn() -> u64>,
@@ -320,7 +332,12 @@ fn sink_stage(
     Warmup { probe }.thread();
     let mut exit = StageExit::new();
     let mut allocs = AllocWindow::new(probe);
+    let SinkWires {
+        arms: inputs,
+        tasks: task_inputs,
+    } = wires;
     let mut cycles: Vec<ArmCycle> = dofs.iter().map(|&n| ArmCycle::zeros(n)).collect();
+    let mut tasks: Vec<TaskCommand> = task_inputs.iter().map(|_| TaskCommand::default()).collect();
     let mut k = 0u64;
     macro_rules! take {
         ($inlet:expr, $k:expr, $end:lifetime) => {
@@ -356,9 +373,14 @@ fn sink_stage(
                 input.joint_command.release(jcmd);
                 *held = Some(take!(input.state, k + 1, 'run));
             }
+            for (task, inlet) in tasks.iter_mut().zip(&task_inputs) {
+                let cmd = take!(inlet, k, 'run);
+                task.copy_from_msg(downcast::<TaskCommand>(cmd.as_ref()));
+                inlet.release(cmd);
+            }
             let tick = Tick::new(k, dt_s);
             let mut lap = Lap::start(k % stride == 0);
-            let r = guarded(|| sink.cycle(&tick, &cycles));
+            let r = guarded(|| sink.cycle_with_tasks(&tick, &cycles, &tasks));
             lap.lap(&mut exit.hist);
             if let Err(f) = r {
                 exit.failure = Some(sink_failure(SinkPhase::Cycle, k, f));
@@ -583,14 +605,15 @@ pub(crate) fn run<'s>(
 
 /// Warm every edge: each outlet of a node against the inlet it feeds. The inlets live in the
 /// consumers' wires (and the sink's and the driver's); pair them by name.
-fn warm_edges(nodes: &[NodeWires], driver: &DriverWires, sink: &[SinkInputs], wu: Warmup) {
+fn warm_edges(nodes: &[NodeWires], driver: &DriverWires, sink: &SinkWires, wu: Warmup) {
     let mut inlets: Vec<&Inlet<Buf>> = Vec::new();
     for w in nodes {
         inlets.extend(&w.inputs);
     }
-    for s in sink {
+    for s in &sink.arms {
         inlets.extend([&s.state, &s.command, &s.joint_command]);
     }
+    inlets.extend(&sink.tasks);
     inlets.extend(&driver.commands);
     std::thread::scope(|s| {
         for w in nodes {

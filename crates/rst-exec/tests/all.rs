@@ -5,6 +5,7 @@
 mod common;
 
 mod alloc;
+mod coordinated;
 mod exec;
 mod failures;
 mod graph;

@@ -2,15 +2,16 @@
 //! its allocations between the end of its first tick and the end of its last one, with the
 //! counting allocator of rst-testkit (per-thread counts), in both drivers, with and without a
 //! recording sink, with random sleeps in the modules (so that every channel side blocks at
-//! unpredictable moments), and in real-time pacing.
+//! unpredictable moments), and in real-time pacing; and the same for the cooperative graph (a
+//! coordinator of three arms, whose object command the sink gets as a task tap).
 #![allow(clippy::unwrap_used)] // test helpers outside #[test] fns
 
 use crate::common;
 
 use common::*;
 use rst_exec::{
-    ArmModules, CycleSink, ExecConfig, Executive, NullSink, OverrunPolicy, Pacing, RunReport,
-    Threads,
+    ArmModules, CooperativeModules, CycleSink, ExecConfig, Executive, NullSink, OverrunPolicy,
+    Pacing, RunReport, Threads,
 };
 
 #[global_allocator]
@@ -95,6 +96,62 @@ fn realtime_pacing_allocates_nothing_per_cycle() {
             assert_no_allocations(&report, stages, 60);
         }
     }
+}
+
+/// Three arms (7, 7 and 30 joints) commanded by one coordinator.
+fn cooperative(sleep: Option<u64>) -> CooperativeModules {
+    let b = |s: u64| Behaviour {
+        sleep_seed: sleep.map(|x| x * 100 + s),
+        ..Behaviour::default()
+    };
+    let arms = [("left", 7), ("right", 7), ("long", 30)]
+        .into_iter()
+        .enumerate()
+        .map(|(i, (id, dof))| {
+            let i = i as u64 * 2;
+            coordinated_arm(
+                id,
+                dof,
+                1.0,
+                ArmSpec {
+                    resolver: b(i),
+                    plant: b(i + 1),
+                    ..ArmSpec::default()
+                },
+            )
+        })
+        .collect();
+    CooperativeModules::new(Box::new(PullCoordinator::new(3)), arms)
+}
+
+fn run_cooperative(config: ExecConfig, sleep: Option<u64>, sink: &mut dyn CycleSink) -> RunReport {
+    let mut config = config;
+    config.alloc_probe = Some(rst_testkit::alloc::allocations);
+    Executive::cooperative(config, cooperative(sleep))
+        .unwrap()
+        .run(sink)
+        .unwrap()
+}
+
+#[test]
+fn cooperative_graph_allocates_nothing_per_cycle_in_both_drivers() {
+    for (sleep, ticks) in [(None, 400), (Some(4), 150)] {
+        let mut sink = HashSink::new();
+        let report = run_cooperative(ExecConfig::new(1000.0, ticks), sleep, &mut sink);
+        assert_eq!(sink.cycles, ticks);
+        // driver + 3 arms x 3 nodes + the coordinator + sink
+        assert_no_allocations(&report, 12, ticks);
+        let report = run_cooperative(ExecConfig::new(1000.0, ticks), sleep, &mut NullSink);
+        assert_no_allocations(&report, 11, ticks);
+    }
+    let mut config = ExecConfig::new(1000.0, 500);
+    config.threads = Threads::Single;
+    let mut sink = HashSink::new();
+    let report = run_cooperative(config.clone(), None, &mut sink);
+    assert_eq!(sink.cycles, 500);
+    assert_no_allocations(&report, 1, 500);
+    let report = run_cooperative(config, None, &mut NullSink);
+    assert_no_allocations(&report, 1, 500);
 }
 
 /// The probe itself works: a module that allocates every step is caught.

@@ -40,6 +40,13 @@ pub(crate) struct ArmState {
     pub valid: bool,
     /// Actual POR pose in `world` of the last cycle with `pose_ok`.
     pub world_from_por: Isometry3<f64>,
+    /// Forward kinematics of the sensed joint angles: only for the arms that hold the object of
+    /// a cooperative run ([`Self::track_sensed_pose`]), `None` otherwise.
+    sensed_kin: Option<Kinematics>,
+    /// `sensed_kin` is kept and the sensed joint angles of the last cycle were finite.
+    pub sensed_pose_ok: bool,
+    /// Sensed POR pose in `world` of the last cycle with `sensed_pose_ok`.
+    pub world_from_sensed_por: Isometry3<f64>,
     pub goal_in_scene: bool,
     pub events: EventLog,
 }
@@ -75,6 +82,9 @@ impl ArmState {
             pose_ok: false,
             valid: false,
             world_from_por: Isometry3::identity(),
+            sensed_kin: None,
+            sensed_pose_ok: false,
+            world_from_sensed_por: Isometry3::identity(),
             goal_in_scene: false,
             events: EventLog::new(n),
             id,
@@ -91,13 +101,20 @@ impl ArmState {
         ]
     }
 
+    /// Also run the forward kinematics of the sensed joint angles every cycle (an arm holding
+    /// the object of a cooperative run): [`Self::world_from_sensed_por`]. Allocates the buffers
+    /// once, here.
+    pub fn track_sensed_pose(&mut self) {
+        self.sensed_kin = Some(Kinematics::new(&self.model));
+    }
+
     /// Actual POR pose in `base` of the last cycle, when its actual angles were finite.
     pub fn base_from_por(&self) -> Option<&Isometry3<f64>> {
         self.pose_ok.then(|| self.kin.base_from_por())
     }
 
     /// Forward kinematics of the actual state (the one pass of the cycle), `/tf` transforms, the
-    /// goal, and the events of cycle `c`.
+    /// goal, and the events of cycle `c`; and of the sensed joint angles when tracked.
     pub fn update(&mut self, c: &ArmCycle) {
         let n = self.model.dof();
         // FK and the Jacobian: the Jacobian gives the actual POR twist of `/<arm>/por`
@@ -112,6 +129,13 @@ impl ArmState {
             }
             self.tf[n + 1] = frames[n - 1].inverse() * self.kin.base_from_por();
             self.world_from_por = self.world_from_base * self.kin.base_from_por();
+        }
+        if let Some(kin) = self.sensed_kin.as_mut() {
+            // the POR pose only: the sensed state needs no Jacobian here
+            self.sensed_pose_ok = kin.update_fk(&self.model, c.sensed.q.as_slice()).is_ok();
+            if self.sensed_pose_ok {
+                self.world_from_sensed_por = self.world_from_base * kin.base_from_por();
+            }
         }
         self.base_from_goal = c.command.goal_in_base;
         self.events.update(c);
@@ -253,7 +277,7 @@ impl ArmState {
     }
 }
 
-fn status_code(s: CommandStatus) -> u8 {
+pub(crate) fn status_code(s: CommandStatus) -> u8 {
     match s {
         CommandStatus::Idle => 0,
         CommandStatus::Accelerating => 1,

@@ -1,8 +1,10 @@
 //! `/coordination/error` (runs of two or more arms): the POR of every arm relative to arm 0's,
-//! its drift from the first cycle, and the running RMS of the worst pair.
+//! its drift from the first cycle, and the running RMS of the worst pair; in a cooperative run
+//! also the relative grasp errors of the holding arms (from [`Cooperation`]).
 
 use crate::arm::{nan3, ArmState};
-use crate::msg::{CoordinationMsg, PairError, Pairs, Time, V3};
+use crate::cooperation::Cooperation;
+use crate::msg::{CoordinationMsg, GraspErrors, PairError, Pairs, Time, V3};
 use crate::writer::Out;
 use crate::RecordError;
 use nalgebra::{UnitQuaternion, Vector3};
@@ -36,11 +38,13 @@ impl Coordination {
     }
 
     /// Write `/coordination/error` of the cycle whose arm states are `arms` (setup order, after
-    /// their update).
+    /// their update); with `cooperation` (updated with the same cycle), in the cooperative
+    /// schema with the grasp errors.
     pub fn write<W: Write + Seek>(
         &mut self,
         out: &mut Out<'_, W>,
         arms: &[ArmState],
+        cooperation: Option<&Cooperation>,
         t: Time,
         tick: u64,
         t_s: f64,
@@ -90,6 +94,7 @@ impl Coordination {
                 delta: V3::from(delta),
                 position_drift_m,
                 attitude_drift_rad,
+                grasp: cooperation.map_or(GraspErrors::NAN, |c| c.grasp_of(k)),
             });
         }
         if any_invalid {
@@ -125,7 +130,9 @@ impl Coordination {
             pairs: Pairs {
                 pairs: &self.pairs,
                 ids: &self.ids,
+                cooperative: cooperation.is_some(),
             },
+            grasp: cooperation.map(|c| (c.reference_id(), c.worst)),
         };
         out.emit_as(self.channel, &msg, |b| msg.proto(b))
     }

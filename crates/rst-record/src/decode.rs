@@ -445,4 +445,25 @@ mod tests {
         assert!(reg.decode("rst.Nope", &[]).is_err());
         assert!(Registry::from_descriptor_set(&[0x0a, 0x05, 1]).is_err());
     }
+
+    #[test]
+    fn the_cooperative_descriptor_sets_parse_back_to_their_definitions() {
+        for name in ["rst.CooperativeCoordinationError", "rst.ObjectPose"] {
+            let reg = Registry::from_descriptor_set(&proto::descriptor_set(name)).unwrap();
+            let mut pending = vec![name.to_string()];
+            while let Some(n) = pending.pop() {
+                let def = proto::definition(&n).unwrap();
+                let got = reg.fields(&n).unwrap();
+                assert_eq!(got.len(), def.fields.len(), "{n}");
+                for (g, d) in got.iter().zip(def.fields) {
+                    assert_eq!((g.name.as_str(), g.number), (d.name, u64::from(d.number)));
+                    assert_eq!(g.repeated, d.repeated);
+                    if let proto::Ty::Message(m) = d.ty {
+                        assert_eq!(g.type_name, m);
+                        pending.push(m.to_string());
+                    }
+                }
+            }
+        }
+    }
 }

@@ -10,9 +10,9 @@
 
 use crate::read::{read_messages, read_schemas};
 use crate::testing::SineMotion;
-use crate::{Encoding, McapRecorder, PlacedArm, RecorderOptions, RecorderSetup};
-use nalgebra::{Isometry3, Translation3, UnitQuaternion};
-use rst_core::{ArmCycle, CommandStatus, JointFlags, Reasons, TaskMask, Tick};
+use crate::{CooperationSetup, Encoding, McapRecorder, PlacedArm, RecorderOptions, RecorderSetup};
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector6};
+use rst_core::{ArmCycle, CommandStatus, JointFlags, Reasons, TaskCommand, TaskMask, Tick};
 use std::io::Cursor;
 
 const RATE_HZ: f64 = 50.0;
@@ -30,6 +30,50 @@ fn setup(arms: usize) -> RecorderSetup {
         })
         .collect();
     RecorderSetup::new("equivalence", RATE_HZ, arms)
+}
+
+/// Three arms, the last two holding an object (cooperation order: third, then second).
+fn cooperative_setup() -> RecorderSetup {
+    let mut s = setup(3);
+    s.cooperation = Some(CooperationSetup {
+        arms: vec![2, 1],
+        object_from_grasp: vec![
+            Isometry3::translation(0.0, 0.6, 0.0),
+            Isometry3::from_parts(
+                Translation3::new(0.0, -0.6, 0.0),
+                UnitQuaternion::from_euler_angles(0.0, 0.0, 0.2),
+            ),
+        ],
+        size_m: [1.2, 0.2, 0.1],
+    });
+    s
+}
+
+/// The object command of cycle `k` of a cooperative run: sometimes none, sometimes without a
+/// goal, sometimes with odd numbers.
+fn object_command(k: u64) -> Option<TaskCommand> {
+    let f = k as f64;
+    let mut cmd = TaskCommand {
+        twist_por_in_base: Vector6::new(0.01 * f, -0.0, 5e-324, 0.1, -0.2, 0.3 * f),
+        status: CommandStatus::Cruise,
+        goal_in_base: Some(Isometry3::from_parts(
+            Translation3::new(0.5, 0.1 * f, 0.3),
+            UnitQuaternion::from_euler_angles(0.1, 0.2, 0.3),
+        )),
+        position_error_m: 0.2,
+        angle_error_rad: 0.1,
+        goal_index: (k % 3) as u32,
+        ..TaskCommand::default()
+    };
+    match k % 7 {
+        1 => return None,
+        2 => cmd.goal_in_base = None,
+        3 => cmd.twist_por_in_base[4] = f64::NAN,
+        4 => cmd.status = CommandStatus::Arrived,
+        5 => cmd.position_error_m = f64::INFINITY,
+        _ => {}
+    }
+    Some(cmd)
 }
 
 /// 120 cycles of sine motion with something unusual in most of them.
@@ -78,7 +122,13 @@ fn record(s: &RecorderSetup, encoding: Encoding) -> Vec<u8> {
             7 => c.actual.qd[6] = f64::NAN,
             _ => {}
         }
-        rec.record(&tick, &cycles).unwrap();
+        if s.cooperation.is_some() {
+            let object = object_command(k);
+            rec.record_with_object(&tick, &cycles, object.as_ref())
+                .unwrap();
+        } else {
+            rec.record(&tick, &cycles).unwrap();
+        }
         // undo the oddities that would otherwise persist into the next cycles
         for c in &mut cycles {
             c.plant_flags.fill(JointFlags::default());
@@ -96,8 +146,8 @@ fn record(s: &RecorderSetup, encoding: Encoding) -> Vec<u8> {
 
 #[test]
 fn protobuf_and_json_files_hold_the_same_messages() {
-    for arms in [1, 3] {
-        let s = setup(arms);
+    for (arms, s) in [(1, setup(1)), (3, setup(3)), (3, cooperative_setup())] {
+        let cooperative = s.cooperation.is_some();
         let json = read_messages(&record(&s, Encoding::Json)).unwrap();
         let proto = read_messages(&record(&s, Encoding::Protobuf)).unwrap();
         assert_eq!(json.len(), proto.len(), "{arms} arms: message counts");
@@ -127,6 +177,49 @@ fn protobuf_and_json_files_hold_the_same_messages() {
             assert!(topics.contains("/coordination/error"));
             assert!(topics.contains("/third-arm/events"));
         }
+        assert_eq!(topics.contains("/object/pose"), cooperative);
+        if cooperative {
+            let object: Vec<_> = json.iter().filter(|m| m.topic == "/object/pose").collect();
+            assert_eq!(object.len(), 120);
+            // the cases of the object command were all recorded (and compared above)
+            assert!(object.iter().any(|m| m.value["has_command"] == false));
+            assert!(object
+                .iter()
+                .any(|m| m.value["has_goal"] == false && m.value["has_command"] == true));
+            assert!(object.iter().any(|m| m.value["valid"] == false));
+            assert!(object
+                .iter()
+                .any(|m| m.value["commanded_angular_velocity"]["y"].is_null()));
+            let coord = json
+                .iter()
+                .find(|m| m.topic == "/coordination/error")
+                .unwrap();
+            assert_eq!(coord.schema, "rst.CooperativeCoordinationError");
+            assert_eq!(coord.value["grasp_reference_arm"], "third-arm");
+            assert!(coord.value["grasp_position_error_m"].is_number());
+        }
+    }
+}
+
+/// The schemas of a cooperative run's protobuf channels describe their values as those of the
+/// other runs do.
+#[test]
+fn cooperative_protobuf_schemas_describe_the_values() {
+    let s = cooperative_setup();
+    let a = record(&s, Encoding::Protobuf);
+    assert_eq!(a, record(&s, Encoding::Protobuf), "byte-identical reruns");
+    let schemas = read_schemas(&a).unwrap();
+    assert_eq!(schemas["/object/pose"].0, "rst.ObjectPose");
+    for m in read_messages(&a).unwrap() {
+        let (_, schema) = &schemas[&m.topic];
+        let props = schema["properties"].as_object().unwrap();
+        let obj = m.value.as_object().unwrap();
+        assert_eq!(
+            props.keys().collect::<Vec<_>>(),
+            obj.keys().collect::<Vec<_>>(),
+            "{}: properties",
+            m.topic
+        );
     }
 }
 

@@ -75,6 +75,12 @@ pub enum RecordError {
         /// Period from the setup's `rate_hz` \[s\].
         expected_s: f64,
     },
+    /// `record_with_object` was given an object command, but the setup has no cooperation.
+    #[error("tick {tick}: an object command was given, but the recorder setup has no cooperation")]
+    ObjectWithoutCooperation {
+        /// Tick index.
+        tick: u64,
+    },
     /// A custom topic was given an id this recorder did not hand out, or a name already used.
     #[error("topic `{topic}`: {reason}")]
     Topic {

@@ -2,6 +2,7 @@
 #![warn(missing_docs)]
 
 mod arm;
+mod cooperation;
 mod coordination;
 mod decode;
 mod error;
@@ -30,4 +31,4 @@ pub use recorder::{Finished, McapRecorder, RecordReport, SimTime, TopicId};
 pub use recover::{recover, recover_file, RecoverReport};
 /// The arms of a [`RecorderSetup`] (rst-kinematics' type, re-exported for convenience).
 pub use rst_kinematics::PlacedArm;
-pub use setup::{Compression, Encoding, RecorderOptions, RecorderSetup};
+pub use setup::{Compression, CooperationSetup, Encoding, RecorderOptions, RecorderSetup};

@@ -17,6 +17,9 @@ pub mod metadata_names {
     pub const PARAMETERS: &str = "rst.parameters";
     /// Prefix of one record per arm: `rst.arm.<id>`.
     pub const ARM_PREFIX: &str = "rst.arm.";
+    /// The cooperation of a cooperative run: `arms`, `reference_arm`, `size_m`, and per holding
+    /// arm `grasp.<id>.xyz_m` and `grasp.<id>.quat_wxyz` (written only in cooperative runs).
+    pub const COOPERATION: &str = "rst.cooperation";
     /// The run summary given to `finish`: `json`, `ticks`, `last_tick`.
     pub const SUMMARY: &str = "rst.summary";
     /// Name of the run-summary attachment.
@@ -104,6 +107,36 @@ pub(crate) fn run_metadata(setup: &RecorderSetup) -> Vec<Metadata> {
         );
         out.push(Metadata {
             name: format!("{}{}", metadata_names::ARM_PREFIX, a.id),
+            metadata: m,
+        });
+    }
+    if let Some(c) = &setup.cooperation {
+        let id = |i: usize| setup.arms.get(i).map_or("", |a| a.id.as_str());
+        let mut m = BTreeMap::new();
+        m.insert(
+            "arms".to_string(),
+            c.arms.iter().map(|&i| id(i)).collect::<Vec<_>>().join(","),
+        );
+        m.insert(
+            "reference_arm".to_string(),
+            c.arms.first().map_or("", |&i| id(i)).to_string(),
+        );
+        let [x, y, z] = c.size_m;
+        m.insert("size_m".to_string(), format!("{x},{y},{z}"));
+        for (&i, g) in c.arms.iter().zip(&c.object_from_grasp) {
+            let t = g.translation.vector;
+            let q = g.rotation;
+            m.insert(
+                format!("grasp.{}.xyz_m", id(i)),
+                format!("{},{},{}", t.x, t.y, t.z),
+            );
+            m.insert(
+                format!("grasp.{}.quat_wxyz", id(i)),
+                format!("{},{},{},{}", q.w, q.i, q.j, q.k),
+            );
+        }
+        out.push(Metadata {
+            name: metadata_names::COOPERATION.to_string(),
             metadata: m,
         });
     }

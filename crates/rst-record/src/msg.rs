@@ -29,6 +29,15 @@ pub(crate) struct V3 {
     pub z: f64,
 }
 
+impl V3 {
+    /// Not known.
+    pub const NAN: Self = Self {
+        x: f64::NAN,
+        y: f64::NAN,
+        z: f64::NAN,
+    };
+}
+
 impl From<Vector3<f64>> for V3 {
     fn from(v: Vector3<f64>) -> Self {
         Self {
@@ -47,6 +56,16 @@ pub(crate) struct Q4 {
     pub w: f64,
 }
 
+impl Q4 {
+    /// Not known.
+    pub const NAN: Self = Self {
+        x: f64::NAN,
+        y: f64::NAN,
+        z: f64::NAN,
+        w: f64::NAN,
+    };
+}
+
 impl From<&UnitQuaternion<f64>> for Q4 {
     fn from(q: &UnitQuaternion<f64>) -> Self {
         Self {
@@ -63,6 +82,15 @@ pub(crate) struct Rpy {
     pub roll: f64,
     pub pitch: f64,
     pub yaw: f64,
+}
+
+impl Rpy {
+    /// Not known.
+    pub const NAN: Self = Self {
+        roll: f64::NAN,
+        pitch: f64::NAN,
+        yaw: f64::NAN,
+    };
 }
 
 impl From<&UnitQuaternion<f64>> for Rpy {
@@ -134,6 +162,13 @@ pub(crate) struct GoalMsg {
 }
 
 impl GoalMsg {
+    /// No goal, where the message says so with NaN (`/object/pose`).
+    pub const NAN: Self = Self {
+        position: V3::NAN,
+        orientation: Q4::NAN,
+        rpy_rad: Rpy::NAN,
+    };
+
     pub fn new(world_from_goal: &Isometry3<f64>) -> Self {
         Self {
             position: world_from_goal.translation.vector.into(),
@@ -250,6 +285,27 @@ pub(crate) struct PairError {
     pub delta: V3,
     pub position_drift_m: f64,
     pub attitude_drift_rad: f64,
+    /// The arm's grasp errors (cooperative runs; written only there).
+    pub grasp: GraspErrors,
+}
+
+/// Relative grasp errors (cooperative runs): of one arm, or the largest over the arms; from the
+/// actual and from the sensed POR poses. NaN when unknown.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct GraspErrors {
+    pub position_m: f64,
+    pub attitude_rad: f64,
+    pub sensed_position_m: f64,
+    pub sensed_attitude_rad: f64,
+}
+
+impl GraspErrors {
+    pub const NAN: Self = Self {
+        position_m: f64::NAN,
+        attitude_rad: f64::NAN,
+        sensed_position_m: f64::NAN,
+        sensed_attitude_rad: f64::NAN,
+    };
 }
 
 #[derive(Serialize)]
@@ -262,29 +318,62 @@ struct PairMsg<'a> {
     attitude_drift_rad: f64,
 }
 
+#[derive(Serialize)]
+struct CooperativePairMsg<'a> {
+    arm: &'a str,
+    position_m: f64,
+    attitude_rad: f64,
+    delta: V3,
+    position_drift_m: f64,
+    attitude_drift_rad: f64,
+    grasp_position_error_m: f64,
+    grasp_attitude_error_rad: f64,
+    sensed_grasp_position_error_m: f64,
+    sensed_grasp_attitude_error_rad: f64,
+}
+
 pub(crate) struct Pairs<'a> {
     pub pairs: &'a [PairError],
     pub ids: &'a [String],
+    /// Write each pair's grasp errors (`rst.CooperativePairError`).
+    pub cooperative: bool,
 }
 
 impl Serialize for Pairs<'_> {
     fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
         let mut seq = s.serialize_seq(Some(self.pairs.len()))?;
         for p in self.pairs {
-            seq.serialize_element(&PairMsg {
-                arm: self.ids.get(p.arm).map(String::as_str).unwrap_or(""),
-                position_m: p.position_m,
-                attitude_rad: p.attitude_rad,
-                delta: p.delta,
-                position_drift_m: p.position_drift_m,
-                attitude_drift_rad: p.attitude_drift_rad,
-            })?;
+            let arm = self.ids.get(p.arm).map(String::as_str).unwrap_or("");
+            if self.cooperative {
+                seq.serialize_element(&CooperativePairMsg {
+                    arm,
+                    position_m: p.position_m,
+                    attitude_rad: p.attitude_rad,
+                    delta: p.delta,
+                    position_drift_m: p.position_drift_m,
+                    attitude_drift_rad: p.attitude_drift_rad,
+                    grasp_position_error_m: p.grasp.position_m,
+                    grasp_attitude_error_rad: p.grasp.attitude_rad,
+                    sensed_grasp_position_error_m: p.grasp.sensed_position_m,
+                    sensed_grasp_attitude_error_rad: p.grasp.sensed_attitude_rad,
+                })?;
+            } else {
+                seq.serialize_element(&PairMsg {
+                    arm,
+                    position_m: p.position_m,
+                    attitude_rad: p.attitude_rad,
+                    delta: p.delta,
+                    position_drift_m: p.position_drift_m,
+                    attitude_drift_rad: p.attitude_drift_rad,
+                })?;
+            }
         }
         seq.end()
     }
 }
 
-#[derive(Serialize)]
+/// `/coordination/error`: `rst.CoordinationError`, or with `grasp` (a cooperative run)
+/// `rst.CooperativeCoordinationError`, which adds the grasp errors after the same fields.
 pub(crate) struct CoordinationMsg<'a> {
     pub timestamp: Time,
     pub tick: u64,
@@ -297,6 +386,64 @@ pub(crate) struct CoordinationMsg<'a> {
     pub position_drift_m: f64,
     pub attitude_drift_rad: f64,
     pub pairs: Pairs<'a>,
+    /// The grasp reference arm's id and the largest grasp errors (cooperative runs).
+    pub grasp: Option<(&'a str, GraspErrors)>,
+}
+
+impl Serialize for CoordinationMsg<'_> {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeStruct;
+        let n = if self.grasp.is_some() { 16 } else { 11 };
+        let mut st = s.serialize_struct("CoordinationMsg", n)?;
+        st.serialize_field("timestamp", &self.timestamp)?;
+        st.serialize_field("tick", &self.tick)?;
+        st.serialize_field("t_s", &self.t_s)?;
+        st.serialize_field("reference_arm", self.reference_arm)?;
+        st.serialize_field("position_m", &self.position_m)?;
+        st.serialize_field("attitude_rad", &self.attitude_rad)?;
+        st.serialize_field("position_rms_m", &self.position_rms_m)?;
+        st.serialize_field("attitude_rms_rad", &self.attitude_rms_rad)?;
+        st.serialize_field("position_drift_m", &self.position_drift_m)?;
+        st.serialize_field("attitude_drift_rad", &self.attitude_drift_rad)?;
+        st.serialize_field("pairs", &self.pairs)?;
+        if let Some((reference, g)) = &self.grasp {
+            st.serialize_field("grasp_reference_arm", reference)?;
+            st.serialize_field("grasp_position_error_m", &g.position_m)?;
+            st.serialize_field("grasp_attitude_error_rad", &g.attitude_rad)?;
+            st.serialize_field("sensed_grasp_position_error_m", &g.sensed_position_m)?;
+            st.serialize_field("sensed_grasp_attitude_error_rad", &g.sensed_attitude_rad)?;
+        }
+        st.end()
+    }
+}
+
+/// `/object/pose` (`rst.ObjectPose`).
+#[derive(Serialize)]
+pub(crate) struct ObjectPoseMsg<'a> {
+    pub timestamp: Time,
+    pub tick: u64,
+    pub t_s: f64,
+    pub frame_id: &'a str,
+    pub valid: bool,
+    pub position: V3,
+    pub orientation: Q4,
+    pub rpy_rad: Rpy,
+    pub sensed_valid: bool,
+    pub sensed_position: V3,
+    pub sensed_orientation: Q4,
+    pub sensed_rpy_rad: Rpy,
+    pub has_command: bool,
+    pub commanded_velocity: V3,
+    pub commanded_angular_velocity: V3,
+    pub status: &'a str,
+    pub status_code: i32,
+    pub has_goal: bool,
+    pub goal_index: u32,
+    pub goal: GoalMsg,
+    pub position_error_m: f64,
+    pub angle_error_rad: f64,
+    pub actual_position_error_m: f64,
+    pub actual_angle_error_rad: f64,
 }
 
 /// A transform of `/tf`, by frame-name reference.
@@ -472,7 +619,7 @@ impl EventsMsg<'_> {
 }
 
 impl CoordinationMsg<'_> {
-    /// `rst.CoordinationError`.
+    /// `rst.CoordinationError`, or `rst.CooperativeCoordinationError` with `grasp`.
     pub fn proto(&self, b: &mut Vec<u8>) {
         header(b, self.timestamp, self.tick, self.t_s);
         string(b, 4, self.reference_arm);
@@ -491,8 +638,53 @@ impl CoordinationMsg<'_> {
                 p.delta.proto(b, 4);
                 double(b, 5, p.position_drift_m);
                 double(b, 6, p.attitude_drift_rad);
+                if self.pairs.cooperative {
+                    double(b, 7, p.grasp.position_m);
+                    double(b, 8, p.grasp.attitude_rad);
+                    double(b, 9, p.grasp.sensed_position_m);
+                    double(b, 10, p.grasp.sensed_attitude_rad);
+                }
             });
         }
+        if let Some((reference, g)) = &self.grasp {
+            string(b, 12, reference);
+            double(b, 13, g.position_m);
+            double(b, 14, g.attitude_rad);
+            double(b, 15, g.sensed_position_m);
+            double(b, 16, g.sensed_attitude_rad);
+        }
+    }
+}
+
+impl ObjectPoseMsg<'_> {
+    /// `rst.ObjectPose`.
+    pub fn proto(&self, b: &mut Vec<u8>) {
+        header(b, self.timestamp, self.tick, self.t_s);
+        string(b, 4, self.frame_id);
+        bool_field(b, 5, self.valid);
+        self.position.proto(b, 6);
+        self.orientation.proto(b, 7);
+        self.rpy_rad.proto(b, 8);
+        bool_field(b, 9, self.sensed_valid);
+        self.sensed_position.proto(b, 10);
+        self.sensed_orientation.proto(b, 11);
+        self.sensed_rpy_rad.proto(b, 12);
+        bool_field(b, 13, self.has_command);
+        self.commanded_velocity.proto(b, 14);
+        self.commanded_angular_velocity.proto(b, 15);
+        string(b, 16, self.status);
+        int_field(b, 17, i64::from(self.status_code));
+        bool_field(b, 18, self.has_goal);
+        varint_field(b, 19, u64::from(self.goal_index));
+        nested(b, 20, |b| {
+            self.goal.position.proto(b, 1);
+            self.goal.orientation.proto(b, 2);
+            self.goal.rpy_rad.proto(b, 3);
+        });
+        double(b, 21, self.position_error_m);
+        double(b, 22, self.angle_error_rad);
+        double(b, 23, self.actual_position_error_m);
+        double(b, 24, self.actual_angle_error_rad);
     }
 }
 

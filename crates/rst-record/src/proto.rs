@@ -265,15 +265,91 @@ pub(crate) const RST_COORDINATION: MessageDef = MessageDef {
     ],
 };
 
-/// A `.proto` file: name, and its messages (all of one package).
+// The messages of cooperative runs: in a file of their own (importing rst/messages.proto for
+// the vectors, quaternions and goals), so that the schemas of the other runs, which hold the
+// whole of rst/messages.proto, stay byte for byte what they were.
+
+/// `rst.CooperativePairError`: `rst.PairError` and the grasp errors of the pair's arm.
+pub(crate) const RST_COOPERATIVE_PAIR_ERROR: MessageDef = MessageDef {
+    full_name: "rst.CooperativePairError",
+    fields: &[
+        f("arm", 1, Str),
+        f("position_m", 2, Double),
+        f("attitude_rad", 3, Double),
+        f("delta", 4, Message("rst.Vector3")),
+        f("position_drift_m", 5, Double),
+        f("attitude_drift_rad", 6, Double),
+        f("grasp_position_error_m", 7, Double),
+        f("grasp_attitude_error_rad", 8, Double),
+        f("sensed_grasp_position_error_m", 9, Double),
+        f("sensed_grasp_attitude_error_rad", 10, Double),
+    ],
+};
+/// `rst.CooperativeCoordinationError`: `rst.CoordinationError` and the grasp errors.
+pub(crate) const RST_COOPERATIVE_COORDINATION: MessageDef = MessageDef {
+    full_name: "rst.CooperativeCoordinationError",
+    fields: &[
+        f("timestamp", 1, Message("google.protobuf.Timestamp")),
+        f("tick", 2, Uint64),
+        f("t_s", 3, Double),
+        f("reference_arm", 4, Str),
+        f("position_m", 5, Double),
+        f("attitude_rad", 6, Double),
+        f("position_rms_m", 7, Double),
+        f("attitude_rms_rad", 8, Double),
+        f("position_drift_m", 9, Double),
+        f("attitude_drift_rad", 10, Double),
+        rep("pairs", 11, Message("rst.CooperativePairError")),
+        f("grasp_reference_arm", 12, Str),
+        f("grasp_position_error_m", 13, Double),
+        f("grasp_attitude_error_rad", 14, Double),
+        f("sensed_grasp_position_error_m", 15, Double),
+        f("sensed_grasp_attitude_error_rad", 16, Double),
+    ],
+};
+/// `rst.ObjectPose`: the held object's pose, actual and sensed, and its command.
+pub(crate) const RST_OBJECT_POSE: MessageDef = MessageDef {
+    full_name: "rst.ObjectPose",
+    fields: &[
+        f("timestamp", 1, Message("google.protobuf.Timestamp")),
+        f("tick", 2, Uint64),
+        f("t_s", 3, Double),
+        f("frame_id", 4, Str),
+        f("valid", 5, Bool),
+        f("position", 6, Message("rst.Vector3")),
+        f("orientation", 7, Message("rst.Quaternion")),
+        f("rpy_rad", 8, Message("rst.Rpy")),
+        f("sensed_valid", 9, Bool),
+        f("sensed_position", 10, Message("rst.Vector3")),
+        f("sensed_orientation", 11, Message("rst.Quaternion")),
+        f("sensed_rpy_rad", 12, Message("rst.Rpy")),
+        f("has_command", 13, Bool),
+        f("commanded_velocity", 14, Message("rst.Vector3")),
+        f("commanded_angular_velocity", 15, Message("rst.Vector3")),
+        f("status", 16, Str),
+        f("status_code", 17, Int32),
+        f("has_goal", 18, Bool),
+        f("goal_index", 19, Uint32),
+        f("goal", 20, Message("rst.Goal")),
+        f("position_error_m", 21, Double),
+        f("angle_error_rad", 22, Double),
+        f("actual_position_error_m", 23, Double),
+        f("actual_angle_error_rad", 24, Double),
+    ],
+};
+
+/// A `.proto` file: name, its messages (all of one package), and the files of this crate it
+/// imports (besides `google/protobuf/timestamp.proto`, imported when a field needs it).
 struct FileDef {
     name: &'static str,
     messages: &'static [MessageDef],
+    imports: &'static [&'static FileDef],
 }
 
 const TIMESTAMP_FILE: FileDef = FileDef {
     name: "google/protobuf/timestamp.proto",
     messages: &[TIMESTAMP],
+    imports: &[],
 };
 const FOXGLOVE_FILE: FileDef = FileDef {
     name: "foxglove/FrameTransforms.proto",
@@ -283,6 +359,7 @@ const FOXGLOVE_FILE: FileDef = FileDef {
         FOXGLOVE_FRAME_TRANSFORM,
         FOXGLOVE_FRAME_TRANSFORMS,
     ],
+    imports: &[],
 };
 const RST_FILE: FileDef = FileDef {
     name: "rst/messages.proto",
@@ -299,6 +376,16 @@ const RST_FILE: FileDef = FileDef {
         RST_PAIR_ERROR,
         RST_COORDINATION,
     ],
+    imports: &[],
+};
+const RST_COOPERATION_FILE: FileDef = FileDef {
+    name: "rst/cooperation.proto",
+    messages: &[
+        RST_COOPERATIVE_PAIR_ERROR,
+        RST_COOPERATIVE_COORDINATION,
+        RST_OBJECT_POSE,
+    ],
+    imports: &[&RST_FILE],
 };
 
 // descriptor.proto numbers (google/protobuf/descriptor.proto)
@@ -320,12 +407,15 @@ fn type_number(ty: Ty) -> u64 {
 /// The serialized `FileDescriptorSet` that is the MCAP schema of messages `full_name`: the
 /// file defining it and the files it imports, imports first.
 pub(crate) fn descriptor_set(full_name: &str) -> Vec<u8> {
-    let file = [&FOXGLOVE_FILE, &RST_FILE]
+    let file = [&FOXGLOVE_FILE, &RST_FILE, &RST_COOPERATION_FILE]
         .into_iter()
         .find(|f| f.messages.iter().any(|m| m.full_name == full_name))
         .expect("a schema of this crate");
     let mut out = Vec::new();
-    for file in [&TIMESTAMP_FILE, file] {
+    let files = std::iter::once(&TIMESTAMP_FILE)
+        .chain(file.imports.iter().copied())
+        .chain(std::iter::once(file));
+    for file in files {
         nested(&mut out, 1, |b| file_descriptor(b, file));
     }
     out
@@ -341,6 +431,9 @@ fn file_descriptor(b: &mut Vec<u8>, file: &FileDef) {
         .any(|fd| fd.ty == Message(TIMESTAMP.full_name));
     if deps {
         string(b, 3, TIMESTAMP_FILE.name);
+    }
+    for import in file.imports {
+        string(b, 3, import.name);
     }
     for m in file.messages {
         nested(b, 4, |b| {
@@ -372,10 +465,15 @@ fn file_descriptor(b: &mut Vec<u8>, file: &FileDef) {
 /// Every message definition of this crate, by full name (for the tests' decoder).
 #[cfg(test)]
 pub(crate) fn definition(full_name: &str) -> Option<&'static MessageDef> {
-    [&TIMESTAMP_FILE, &FOXGLOVE_FILE, &RST_FILE]
-        .into_iter()
-        .flat_map(|f| f.messages.iter())
-        .find(|m| m.full_name == full_name)
+    [
+        &TIMESTAMP_FILE,
+        &FOXGLOVE_FILE,
+        &RST_FILE,
+        &RST_COOPERATION_FILE,
+    ]
+    .into_iter()
+    .flat_map(|f| f.messages.iter())
+    .find(|m| m.full_name == full_name)
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -609,5 +707,37 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn the_cooperation_file_refers_to_its_own_and_its_imports_messages_only() {
+        let file = &RST_COOPERATION_FILE;
+        for m in file.messages {
+            for fd in m.fields {
+                if let Message(name) = fd.ty {
+                    let known = std::iter::once(file)
+                        .chain(file.imports.iter().copied())
+                        .flat_map(|f| f.messages.iter())
+                        .any(|x| x.full_name == name);
+                    assert!(
+                        known || name == TIMESTAMP.full_name,
+                        "{name} of {}",
+                        m.full_name
+                    );
+                }
+            }
+            let mut numbers: Vec<u32> = m.fields.iter().map(|fd| fd.number).collect();
+            numbers.dedup();
+            assert_eq!(numbers.len(), m.fields.len(), "{}", m.full_name);
+        }
+        // its schemas hold the timestamp file, the imported one, then its own
+        let set = descriptor_set("rst.ObjectPose");
+        let rst_only = descriptor_set("rst.PorState");
+        assert!(set.len() > rst_only.len());
+        assert_eq!(
+            &set[..rst_only.len()],
+            &rst_only[..],
+            "imports first, unchanged"
+        );
     }
 }

@@ -1,25 +1,27 @@
 //! [`McapRecorder`]: every cycle of every arm into one MCAP file. The recorder owns the writer
 //! and the per-cycle order of topics; the parts of a cycle live beside it: each arm's state,
 //! kinematics and messages (`arm`), `/tf` (`tf`), the events (`events`), the inter-arm error
-//! (`coordination`), the metadata records (`metadata`) and the writer context (`writer`).
+//! (`coordination`), the held object of a cooperative run (`cooperation`), the metadata records
+//! (`metadata`) and the writer context (`writer`).
 
 use crate::arm::ArmState;
+use crate::cooperation::Cooperation;
 use crate::coordination::Coordination;
 use crate::events::{describe_event, ArmEventCounts};
 use crate::metadata::{metadata_names, run_metadata};
 use crate::msg::{LogMsg, Time};
-use crate::scene::{scene_update, SceneArm};
+use crate::scene::{scene_update, SceneArm, SceneObject};
 use crate::schema::{
     self, names, MESSAGE_ENCODING, PROTOBUF_MESSAGE_ENCODING, PROTOBUF_SCHEMA_ENCODING,
     SCHEMA_ENCODING,
 };
-use crate::tf::TfMsg;
+use crate::tf::{ObjectFrames, TfMsg};
 use crate::writer::{mcap_error, write_options, Out};
 use crate::{Encoding, RecordError, RecorderOptions, RecorderSetup};
 use mcap::records::Metadata;
 use mcap::{Attachment, Writer};
 use nalgebra::Isometry3;
-use rst_core::{ArmCycle, Tick};
+use rst_core::{ArmCycle, TaskCommand, Tick};
 use serde::Serialize;
 use std::borrow::Cow;
 use std::collections::BTreeMap;
@@ -67,8 +69,9 @@ pub struct Finished<W> {
 }
 
 /// Records a run to MCAP: per cycle `/<arm>/joint_state`, `/<arm>/por`, `/<arm>/resolver`,
-/// `/<arm>/events` (on events), `/tf`, `/coordination/error` (2+ arms), `/log` (on events),
-/// and `/scene` every `scene_period_s`. See `docs/recording.md` for every field.
+/// `/<arm>/events` (on events), `/tf`, `/coordination/error` (2+ arms), `/object/pose` (a
+/// cooperative run, [`crate::RecorderSetup::cooperation`]), `/log` (on events), and `/scene`
+/// every `scene_period_s`. See `docs/recording.md` for every field.
 ///
 /// Chunks are zstd-compressed and end every `chunk_period_s` of sim time (and at
 /// `chunk_size_bytes`), and the output only grows by whole chunks (the chunk is assembled in
@@ -93,6 +96,8 @@ pub struct McapRecorder<W: Write + Seek> {
     ch_scene: u16,
     ch_log: u16,
     coordination: Option<Coordination>,
+    /// The held object of a cooperative run.
+    cooperation: Option<Cooperation>,
     /// Sequence counter per channel id.
     seq: Vec<u32>,
     /// Custom channels and their topics.
@@ -215,21 +220,44 @@ impl<W: Write + Seek> McapRecorder<W> {
         )
         .map_err(map_err)?;
         let coordination = if arms.len() >= 2 {
-            let channel = add(
-                &mut writer,
-                schema::COORDINATION_TOPIC,
-                names::COORDINATION,
-                &schema::coordination_schema(),
-            )
+            // a cooperative run's error has its own schema: the others' stays what it was
+            let channel = match &setup.cooperation {
+                None => add(
+                    &mut writer,
+                    schema::COORDINATION_TOPIC,
+                    names::COORDINATION,
+                    &schema::coordination_schema(),
+                ),
+                Some(_) => add(
+                    &mut writer,
+                    schema::COORDINATION_TOPIC,
+                    names::COOPERATIVE_COORDINATION,
+                    &schema::cooperative_coordination_schema(),
+                ),
+            }
             .map_err(map_err)?;
             Some(Coordination::new(channel, &arms))
         } else {
             None
         };
+        let cooperation = match &setup.cooperation {
+            Some(c) => {
+                let channel = add(
+                    &mut writer,
+                    schema::OBJECT_POSE_TOPIC,
+                    names::OBJECT_POSE,
+                    &schema::object_pose_schema(),
+                )
+                .map_err(map_err)?;
+                Some(Cooperation::new(channel, c, &mut arms)?)
+            }
+            None => None,
+        };
         let dt_ns = setup.dt_ns();
         let max_channel = [ch_tf, ch_scene, ch_log]
             .into_iter()
             .chain(coordination.as_ref().map(|c| c.channel))
+            .chain(cooperation.as_ref().map(|c| c.channel))
             .chain(arms.iter().flat_map(ArmState::channels))
             .max()
             .unwrap_or(0);
@@ -246,6 +274,7 @@ impl<W: Write + Seek> McapRecorder<W> {
             ch_scene,
             ch_log,
             coordination,
+            cooperation,
             seq: vec![0; usize::from(max_channel) + 1],
             custom: Vec::new(),
             buf: Vec::with_capacity(64 * 1024),
@@ -300,6 +329,15 @@ impl<W: Write + Seek> McapRecorder<W> {
         self.arms.get(arm)?.base_from_por().copied()
     }
 
+    /// Pose in `world` of the held object of a cooperative run in the last recorded cycle: the
+    /// absolute pose of the holding arms' actual POR poses
+    /// (`rst_coordinate::CooperativeSpace::absolute_pose`), what `/object/pose` records when its
+    /// `valid` is true. `None` without a cooperation, before the first cycle, and when a holding
+    /// arm's actual joint angles were not finite.
+    pub fn world_from_object(&self) -> Option<Isometry3<f64>> {
+        self.cooperation.as_ref()?.object_pose()
+    }
+
     /// Open a further JSON channel (e.g. `/exec/timing`); `schema` must be an object schema with
     /// `properties`. Messages should carry a `timestamp` ([`Self::sim_time`]).
     pub fn add_topic(
@@ -349,6 +387,7 @@ impl<W: Write + Seek> McapRecorder<W> {
             schema::COORDINATION_TOPIC,
         ]
         .contains(&topic)
+            || (self.cooperation.is_some() && topic.starts_with("/object/"))
             || self
                 .arms
                 .iter()
@@ -440,9 +479,28 @@ impl<W: Write + Seek> McapRecorder<W> {
 
     /// Record cycle `tick` of every arm (`arms` in setup order). Checks sizes and tick order
     /// before writing anything, so a rejected cycle leaves the file as it was; an i/o error
-    /// leaves the file recoverable up to the last complete chunk.
+    /// leaves the file recoverable up to the last complete chunk. The same as
+    /// [`Self::record_with_object`] without an object command.
     pub fn record(&mut self, tick: &Tick, arms: &[ArmCycle]) -> Result<(), RecordError> {
+        self.record_with_object(tick, arms, None)
+    }
+
+    /// Record cycle `tick` of every arm (`arms` in setup order) and, in a cooperative run, the
+    /// coordinator's command of the object: `object` is a task command whose
+    /// `twist_por_in_base` is the object's twist and whose `goal_in_base` is its goal, both in
+    /// `world` (`None`: no command this cycle, recorded as such). Checks as [`Self::record`];
+    /// an object command without a cooperation in the setup is an error
+    /// ([`RecordError::ObjectWithoutCooperation`]).
+    pub fn record_with_object(
+        &mut self,
+        tick: &Tick,
+        arms: &[ArmCycle],
+        object: Option<&TaskCommand>,
+    ) -> Result<(), RecordError> {
         self.check(tick, arms)?;
+        if object.is_some() && self.cooperation.is_none() {
+            return Err(RecordError::ObjectWithoutCooperation { tick: tick.index });
+        }
         let log_time = tick.index * self.dt_ns;
         let t = Time::from_ns(log_time);
         let t_s = log_time as f64 * 1e-9;
@@ -471,6 +529,9 @@ impl<W: Write + Seek> McapRecorder<W> {
         for (state, c) in self.arms.iter_mut().zip(arms) {
             state.update(c);
         }
+        if let Some(coop) = self.cooperation.as_mut() {
+            coop.update(&self.arms, object);
+        }
 
         // the scene first, so that it leads the chunk it starts
         let goal_changed = self
@@ -497,7 +558,11 @@ impl<W: Write + Seek> McapRecorder<W> {
                     delete_goal: s.goal_in_scene && c.command.goal_in_base.is_none(),
                 })
                 .collect();
-            let scene = scene_update(t, &scene_arms);
+            let object = self.cooperation.as_ref().map(|c| SceneObject {
+                size_m: c.size_m,
+                arms: &c.arm_ids,
+            });
+            let scene = scene_update(t, &scene_arms, object.as_ref());
             out.emit_json(self.ch_scene, &scene)?;
             for (s, c) in self.arms.iter_mut().zip(arms) {
                 s.goal_in_scene = c.command.goal_in_base.is_some();
@@ -513,11 +578,20 @@ impl<W: Write + Seek> McapRecorder<W> {
         let tf = TfMsg {
             t,
             arms: &self.arms,
+            object: self.cooperation.as_ref().map(|c| ObjectFrames {
+                object: c.object_pose(),
+                goal: c.world_from_goal,
+            }),
         };
         out.emit_as(self.ch_tf, &tf, |b| tf.proto(b))?;
 
         if let Some(coord) = self.coordination.as_mut() {
-            coord.write(&mut out, &self.arms, t, tick.index, t_s)?;
+            let coop = self.cooperation.as_ref();
+            coord.write(&mut out, &self.arms, coop, t, tick.index, t_s)?;
+        }
+
+        if let Some(coop) = self.cooperation.as_ref() {
+            coop.write(&mut out, object, t, tick.index, t_s)?;
         }
 
         // /log: one line per event

@@ -5,7 +5,8 @@
 //! model alone: a link is a cylinder from a joint frame's origin to the next joint frame's
 //! origin (zero-length segments are skipped), a joint is a short, wider cylinder along its
 //! axis, the POR is a sphere with an axis triad, and the goal is a translucent sphere with a
-//! larger triad.
+//! larger triad. In a cooperative run the held object is a translucent box on the `object`
+//! frame.
 
 use crate::msg::Time;
 use nalgebra::{UnitQuaternion, Vector3};
@@ -29,6 +30,9 @@ const PALETTE: [(f64, f64, f64); 6] = [
     (0.58, 0.4, 0.74),
     (0.55, 0.34, 0.29),
 ];
+
+/// Colour of the held object's box: cyan, translucent (none of the arm colours).
+const OBJECT_COLOR: (f64, f64, f64, f64) = (0.09, 0.75, 0.81, 0.45);
 
 fn color(r: f64, g: f64, b: f64, a: f64) -> Value {
     json!({"r": r, "g": g, "b": b, "a": a})
@@ -145,8 +149,20 @@ pub(crate) struct SceneArm<'a> {
     pub delete_goal: bool,
 }
 
-/// The whole `/scene` update at sim time `t`.
-pub(crate) fn scene_update(t: Time, arms: &[SceneArm<'_>]) -> Value {
+/// What the scene needs of the held object of a cooperative run.
+pub(crate) struct SceneObject<'a> {
+    /// Edge lengths of the box along the `object` frame's x, y, z \[m\].
+    pub size_m: [f64; 3],
+    /// Ids of the holding arms, comma-separated (the entity's metadata).
+    pub arms: &'a str,
+}
+
+/// The whole `/scene` update at sim time `t`; with `object`, the object's box last.
+pub(crate) fn scene_update(
+    t: Time,
+    arms: &[SceneArm<'_>],
+    object: Option<&SceneObject<'_>>,
+) -> Value {
     let mut entities = Vec::new();
     let mut deletions = Vec::new();
     for arm in arms {
@@ -227,5 +243,25 @@ pub(crate) fn scene_update(t: Time, arms: &[SceneArm<'_>]) -> Value {
             }));
         }
     }
+    if let Some(o) = object {
+        entities.push(object_entity(t, o));
+    }
     json!({"deletions": deletions, "entities": entities})
+}
+
+/// The held object: a translucent box of its size centred on the `object` frame's origin, and
+/// a small triad.
+fn object_entity(t: Time, o: &SceneObject<'_>) -> Value {
+    let frame = crate::schema::OBJECT_FRAME;
+    let (r, g, b, a) = OBJECT_COLOR;
+    let mut parts = Parts::new();
+    parts.cubes.push(json!({
+        "pose": pose(&Vector3::zeros(), &UnitQuaternion::identity()),
+        "size": {"x": o.size_m[0], "y": o.size_m[1], "z": o.size_m[2]},
+        "color": color(r, g, b, a)
+    }));
+    parts.arrows = triad(0.1, 0.8);
+    let mut entity = parts.entity(t, frame, frame, "");
+    entity["metadata"] = json!([{"key": "arms", "value": o.arms}]);
+    entity
 }

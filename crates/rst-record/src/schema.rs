@@ -8,7 +8,8 @@
 //! (the fields this recorder fills; Foxglove reads them by schema name). With
 //! [`crate::Encoding::Protobuf`] the per-cycle channels (`rst.JointState`,
 //! `rst.PorState`, `rst.ResolverDiagnostics`, `rst.ArmEvents`, `rst.CoordinationError`,
-//! `foxglove.FrameTransforms`) are protobuf instead, with the same fields
+//! `foxglove.FrameTransforms`, and in cooperative runs `rst.CooperativeCoordinationError` and
+//! `rst.ObjectPose`) are protobuf instead, with the same fields
 //! ([`protobuf_schema`]); `/scene` and `/log` stay JSON.
 
 use serde_json::Value;
@@ -19,7 +20,8 @@ mod rst;
 
 pub use foxglove::{frame_transforms_schema, log_schema, scene_update_schema};
 pub use rst::{
-    coordination_schema, events_schema, joint_state_schema, por_schema, resolver_schema,
+    cooperative_coordination_schema, coordination_schema, events_schema, joint_state_schema,
+    object_pose_schema, por_schema, resolver_schema,
 };
 
 /// Schema encoding of the JSON channels.
@@ -42,6 +44,8 @@ pub fn protobuf_schema(name: &str) -> Option<Vec<u8>> {
             | names::RESOLVER
             | names::EVENTS
             | names::COORDINATION
+            | names::COOPERATIVE_COORDINATION
+            | names::OBJECT_POSE
             | names::FRAME_TRANSFORMS
     )
     .then(|| crate::proto::descriptor_set(name))
@@ -53,6 +57,12 @@ pub const TF_TOPIC: &str = "/tf";
 pub const SCENE_TOPIC: &str = "/scene";
 /// Inter-arm POR error (runs with two or more arms).
 pub const COORDINATION_TOPIC: &str = "/coordination/error";
+/// The held object's pose and command (cooperative runs).
+pub const OBJECT_POSE_TOPIC: &str = "/object/pose";
+/// `/tf` frame of the held object (child of `world`; cooperative runs).
+pub const OBJECT_FRAME: &str = "object";
+/// `/tf` frame of the object's goal (child of `world`, while the object's command has a goal).
+pub const OBJECT_GOAL_FRAME: &str = "object_goal";
 /// `foxglove.Log`: one line per event (stop contact, rate limit, status change).
 pub const LOG_TOPIC: &str = "/log";
 

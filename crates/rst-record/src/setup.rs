@@ -1,6 +1,7 @@
 //! What the recorder is told about a run before its first cycle.
 
 use crate::RecordError;
+use nalgebra::Isometry3;
 use rst_kinematics::PlacedArm;
 
 /// Everything about the run that goes into the file once, at the start, as MCAP metadata.
@@ -23,10 +24,30 @@ pub struct RecorderSetup {
     pub seed: u64,
     /// Control rate \[Hz\], > 0. `log_time = tick * round(1e9 / rate_hz)` ns.
     pub rate_hz: f64,
+    /// The arms that hold one rigid object together, when they do (a cooperative run:
+    /// `/object/pose`, the `object` frame and box, and the grasp errors of
+    /// `/coordination/error`); `None` records exactly what a run without one records.
+    pub cooperation: Option<CooperationSetup>,
+}
+
+/// Arms holding one rigid object (`rst_coordinate::CooperativeSpace`): which arms, where each
+/// holds the object, and the object's size for the drawing. See `docs/recording.md`, "Cooperative
+/// runs".
+#[derive(Clone, Debug, PartialEq)]
+pub struct CooperationSetup {
+    /// Indices into [`RecorderSetup::arms`] of the holding arms, in the coordination's order
+    /// (at least two, each once); `arms[0]` is the reference of the grasp errors.
+    pub arms: Vec<usize>,
+    /// Grasp `i` (of `arms[i]`): `G_i = object_from_grasp[i]`, that arm's POR pose in the object
+    /// frame while holding (`world_from_por = world_from_object * G_i`) \[m\]. One per arm.
+    pub object_from_grasp: Vec<Isometry3<f64>>,
+    /// Edge lengths of the object's box along its frame's x, y, z \[m\], finite and >= 0 (the
+    /// `/scene` drawing only).
+    pub size_m: [f64; 3],
 }
 
 /// How the per-cycle messages are encoded (`/<arm>/joint_state`, `/<arm>/por`,
-/// `/<arm>/resolver`, `/<arm>/events`, `/tf`, `/coordination/error`). `/scene`, `/log` and the
+/// `/<arm>/resolver`, `/<arm>/events`, `/tf`, `/coordination/error`, `/object/pose`). `/scene`, `/log` and the
 /// topics of [`crate::McapRecorder::add_topic`] are JSON either way. Both carry the same fields
 /// and values, and [`crate::read`] gives the same JSON values for both (tested).
 ///
@@ -120,6 +141,7 @@ impl RecorderSetup {
             parameters_format: "application/json".to_string(),
             seed: 0,
             rate_hz,
+            cooperation: None,
         }
     }
 
@@ -178,6 +200,9 @@ impl RecorderSetup {
                 ));
             }
         }
+        if let Some(c) = &self.cooperation {
+            self.validate_cooperation(c)?;
+        }
         if !(options.chunk_period_s.is_finite() && options.chunk_period_s > 0.0) {
             return Err(RecordError::setup(
                 "options.chunk_period_s",
@@ -200,6 +225,68 @@ impl RecorderSetup {
             return Err(RecordError::setup(
                 "options.zstd_level",
                 format!("{} is outside 1 to 19", options.zstd_level),
+            ));
+        }
+        Ok(())
+    }
+
+    fn validate_cooperation(&self, c: &CooperationSetup) -> Result<(), RecordError> {
+        if c.arms.len() < 2 {
+            return Err(RecordError::setup(
+                "cooperation.arms",
+                format!(
+                    "a cooperation needs at least two arms, got {}",
+                    c.arms.len()
+                ),
+            ));
+        }
+        for (i, &a) in c.arms.iter().enumerate() {
+            if a >= self.arms.len() {
+                return Err(RecordError::setup(
+                    format!("cooperation.arms[{i}]"),
+                    format!(
+                        "{a} is not an arm index (the setup has {})",
+                        self.arms.len()
+                    ),
+                ));
+            }
+            if let Some(j) = c.arms[..i].iter().position(|b| *b == a) {
+                return Err(RecordError::setup(
+                    format!("cooperation.arms[{i}]"),
+                    format!("arm {a} is already cooperation.arms[{j}]"),
+                ));
+            }
+        }
+        if let Some(i) = self.arms.iter().position(|a| a.id == "object") {
+            return Err(RecordError::setup(
+                format!("arms[{i}].id"),
+                "`object` is reserved for the object's topic in a cooperative run",
+            ));
+        }
+        if c.object_from_grasp.len() != c.arms.len() {
+            return Err(RecordError::setup(
+                "cooperation.object_from_grasp",
+                format!(
+                    "{} grasps for {} arms: one grasp per arm",
+                    c.object_from_grasp.len(),
+                    c.arms.len()
+                ),
+            ));
+        }
+        for (i, g) in c.object_from_grasp.iter().enumerate() {
+            if !(g.translation.vector.iter().all(|v| v.is_finite())
+                && g.rotation.coords.iter().all(|v| v.is_finite()))
+            {
+                return Err(RecordError::setup(
+                    format!("cooperation.object_from_grasp[{i}]"),
+                    "must be finite",
+                ));
+            }
+        }
+        if !c.size_m.iter().all(|v| v.is_finite() && *v >= 0.0) {
+            return Err(RecordError::setup(
+                "cooperation.size_m",
+                format!("{:?} must be finite and >= 0", c.size_m),
             ));
         }
         Ok(())

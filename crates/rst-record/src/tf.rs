@@ -1,14 +1,41 @@
-//! `/tf`: the transforms of every frame of every arm, from the kinematics of each arm's state.
+//! `/tf`: the transforms of every frame of every arm, from the kinematics of each arm's state,
+//! and in a cooperative run the object's.
 
 use crate::arm::ArmState;
 use crate::msg::{FrameTransformMsg, Time};
+use crate::schema::{OBJECT_FRAME, OBJECT_GOAL_FRAME};
 use nalgebra::Isometry3;
 use serde::Serialize;
 
-/// `/tf` of all arms: world -> base -> link1 .. linkN -> por, and base -> goal.
+/// `/tf` of all arms: world -> base -> link1 .. linkN -> por, and base -> goal; then, in a
+/// cooperative run, world -> object and world -> object_goal.
 pub(crate) struct TfMsg<'a> {
     pub t: Time,
     pub arms: &'a [ArmState],
+    /// The object's frames of a cooperative run (`None` in other runs: no transform).
+    pub object: Option<ObjectFrames>,
+}
+
+/// The object's poses in `world` for `/tf`, when known and finite.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct ObjectFrames {
+    /// `world_from_object` (actual), when every holding arm's pose was known.
+    pub object: Option<Isometry3<f64>>,
+    /// `world_from_object_goal`, while the object command has a goal.
+    pub goal: Option<Isometry3<f64>>,
+}
+
+impl ObjectFrames {
+    /// The `(child frame, world_from_child)` transforms to write, in order.
+    fn transforms(&self) -> impl Iterator<Item = (&'static str, &Isometry3<f64>)> {
+        let object = self.object.as_ref().map(|o| (OBJECT_FRAME, o));
+        let goal = self
+            .goal
+            .as_ref()
+            .filter(|g| goal_is_finite(g))
+            .map(|g| (OBJECT_GOAL_FRAME, g));
+        object.into_iter().chain(goal)
+    }
 }
 
 impl Serialize for TfMsg<'_> {
@@ -51,6 +78,11 @@ impl Serialize for TfList<'_, '_> {
                 }
             }
         }
+        if let Some(o) = &self.0.object {
+            for (child, pose) in o.transforms() {
+                seq.serialize_element(&FrameTransformMsg::new(t, "world", child, pose))?;
+            }
+        }
         seq.end()
     }
 }
@@ -71,6 +103,11 @@ impl TfMsg<'_> {
                 if goal_is_finite(g) {
                     FrameTransformMsg::new(t, &a.frames[0], &a.frames[n + 2], g).proto(b, 1);
                 }
+            }
+        }
+        if let Some(o) = &self.object {
+            for (child, pose) in o.transforms() {
+                FrameTransformMsg::new(t, "world", child, pose).proto(b, 1);
             }
         }
     }

@@ -5,5 +5,6 @@
 mod common;
 
 mod alloc;
+mod cooperation;
 mod record;
 mod recover;

@@ -154,7 +154,7 @@ fn chunks_span_at_most_the_chunk_period_of_sim_time() {
 
 /// Check `value` against `schema` structurally: every declared property present (recursively),
 /// primitive types right (numbers may be null: non-finite values).
-fn check_structure(schema: &Value, value: &Value, path: &str) {
+pub(crate) fn check_structure(schema: &Value, value: &Value, path: &str) {
     if let Some(props) = schema.get("properties").and_then(Value::as_object) {
         let obj = value
             .as_object()

@@ -1,10 +1,12 @@
 #![doc = include_str!("../README.md")]
 #![warn(missing_docs)]
 
+pub mod coordination;
 mod error;
 pub mod modules;
 mod paths;
 
+pub use coordination::{Cooperation, CoordinationFile};
 pub use error::ScenarioError;
 pub use modules::{CommandConfig, PlantConfig, ResolverConfig};
 
@@ -123,8 +125,9 @@ pub struct ArmFile {
     pub por_offset_m: Option<(f64, f64, f64)>,
     /// Initial joint angles \[deg\], one per joint, in the model's joint convention.
     pub q0_deg: Vec<f64>,
-    /// Command source.
-    pub command: CommandConfig,
+    /// Command source; none for an arm a `coordination` commands.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub command: Option<CommandConfig>,
     /// Redundancy resolution.
     pub resolver: ResolverConfig,
     /// The arm itself (default: the simulated arm with the model's motor and sensor defaults).
@@ -162,6 +165,10 @@ pub struct ScenarioFile {
     /// [`DEFAULT_MAX_CYCLES`]); raise it for a longer run.
     #[serde(default = "default_max_cycles")]
     pub max_cycles: u64,
+    /// How the arms are commanded together: `None` (default, each arm its own command) or
+    /// `Cooperative(...)` (arms holding one object; see [`coordination`]).
+    #[serde(default)]
+    pub coordination: CoordinationFile,
 }
 
 /// The most control cycles a scenario runs unless its `max_cycles` says otherwise: ten million
@@ -182,8 +189,8 @@ pub struct ArmSetup {
     pub model_path: PathBuf,
     /// Initial joint angles \[rad\].
     pub q0: JointVec,
-    /// Command source configuration (file form).
-    pub command: CommandConfig,
+    /// Command source configuration (file form); none for an arm a coordination commands.
+    pub command: Option<CommandConfig>,
     /// Resolver configuration.
     pub resolver: ResolverConfig,
     /// Plant configuration.
@@ -211,6 +218,8 @@ pub struct Scenario {
     pub record_path: Option<PathBuf>,
     /// Longest sim time in one chunk \[s\].
     pub chunk_s: f64,
+    /// The cooperative coordination, when the scenario has one.
+    pub coordination: Option<Cooperation>,
 }
 
 /// The model files in the folder of a model path that does not exist, as the alternatives of
@@ -361,6 +370,14 @@ impl Scenario {
             return Err(at("arms", "the scenario has no arms".into()));
         }
         let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        // the arms a coordination commands have no command of their own
+        let coordinated: Vec<&str> = match &file.coordination {
+            CoordinationFile::None => Vec::new(),
+            CoordinationFile::Cooperative(c) => match &c.arms {
+                Some(ids) => ids.iter().map(String::as_str).collect(),
+                None => file.arms.iter().map(|a| a.id.as_str()).collect(),
+            },
+        };
         let mut arms = Vec::with_capacity(file.arms.len());
         for (i, a) in file.arms.iter().enumerate() {
             let f = |name: &str| format!("arms[{i}].{name}");
@@ -391,6 +408,30 @@ impl Scenario {
                 if let Err(m) = check {
                     return Err(at(&f(&format!("world_from_base.{name}")), m));
                 }
+            }
+            match (coordinated.contains(&a.id.as_str()), &a.command) {
+                (true, Some(_)) => {
+                    return Err(at(
+                        &f("command"),
+                        format!(
+                            "arm `{}` holds the object of the cooperative `coordination`: it \
+                             moves with the object, whose command is `coordination.command`; \
+                             remove this `command`",
+                            a.id
+                        ),
+                    ))
+                }
+                (false, None) => {
+                    return Err(at(
+                        &format!("arms[{i}]"),
+                        format!(
+                            "arm `{}` has no `command` (missing field `command`), and no \
+                             coordination commands it",
+                            a.id
+                        ),
+                    ))
+                }
+                _ => {}
             }
             let model_path = dir.join(&a.model);
             if model_path.is_dir() {
@@ -488,6 +529,29 @@ impl Scenario {
             })?;
             arms.push(setup);
         }
+        let coordination = match &file.coordination {
+            CoordinationFile::None => None,
+            CoordinationFile::Cooperative(c) => {
+                let mut coop = coordination::check(c, &arms, 1.0 / file.rate_hz, &dir)
+                    .map_err(|(field, message)| at(&field, message))?;
+                // a run has the coordinated arms first, in the coordination's order, then the
+                // others in the file's order: the order of the graph's arm taps, the topics,
+                // the summary and the plants' noise streams
+                let order: Vec<usize> = coop
+                    .arms
+                    .iter()
+                    .copied()
+                    .chain((0..arms.len()).filter(|i| !coop.arms.contains(i)))
+                    .collect();
+                let mut taken: Vec<Option<ArmSetup>> = arms.into_iter().map(Some).collect();
+                arms = order
+                    .iter()
+                    .map(|&i| taken[i].take().expect("a permutation"))
+                    .collect();
+                coop.arms = (0..coop.arms.len()).collect();
+                Some(coop)
+            }
+        };
         let record_path = file.record.enabled.then(|| {
             PathBuf::from(
                 file.record
@@ -505,6 +569,7 @@ impl Scenario {
             arms,
             record_path,
             chunk_s: file.record.chunk_ms * 1e-3,
+            coordination,
             file,
         })
     }

@@ -304,7 +304,47 @@ fn motion(g: &GoalFile) -> rst_command::goal::Motion {
     }
 }
 
-fn goal_in_base(setup: &ArmSetup, field: &str, g: &GoalPose) -> Result<Isometry3<f64>, BuildError> {
+/// Where a command source is built for: an arm (its joints, its base in `world` and its POR at
+/// the start, in `base`), or an object a coordinator commands (no joints, `base` = `world`,
+/// the object's start pose).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CommandTarget {
+    /// Joints of the arm (0 for an object).
+    pub dof: usize,
+    /// Pose of the target's `base` in `world` (identity for an object).
+    pub world_from_base: Isometry3<f64>,
+    /// The POR (or object) pose at the start, in `base`: what relative goals move from.
+    pub start_in_base: Isometry3<f64>,
+}
+
+impl CommandTarget {
+    /// The command target of an arm: its POR at `q0` by forward kinematics.
+    pub fn of_arm(setup: &ArmSetup) -> Result<Self, BuildError> {
+        let mut kin = Kinematics::new(&setup.arm.model);
+        kin.update_fk(&setup.arm.model, setup.q0.as_slice())
+            .map_err(|e| BuildError::Module(ModuleError::Other(Box::new(e))))?;
+        Ok(Self {
+            dof: setup.arm.model.dof(),
+            world_from_base: setup.arm.world_from_base,
+            start_in_base: *kin.base_from_por(),
+        })
+    }
+
+    /// The command target of an object that starts at `world_from_object`.
+    pub fn object(world_from_object: Isometry3<f64>) -> Self {
+        Self {
+            dof: 0,
+            world_from_base: Isometry3::identity(),
+            start_in_base: world_from_object,
+        }
+    }
+}
+
+fn goal_in_base(
+    target: &CommandTarget,
+    field: &str,
+    g: &GoalPose,
+) -> Result<Isometry3<f64>, BuildError> {
     for (name, v) in g.pose().numbers() {
         if !v.is_finite() {
             return Err(BuildError::Field {
@@ -313,15 +353,32 @@ fn goal_in_base(setup: &ArmSetup, field: &str, g: &GoalPose) -> Result<Isometry3
             });
         }
     }
-    let mut kin = Kinematics::new(&setup.arm.model);
-    kin.update_fk(&setup.arm.model, setup.q0.as_slice())
-        .map_err(|e| BuildError::Module(ModuleError::Other(Box::new(e))))?;
-    Ok(g.in_base(&setup.arm.world_from_base, kin.base_from_por()))
+    Ok(g.in_base(&target.world_from_base, &target.start_in_base))
+}
+
+fn no_command(setup: &ArmSetup) -> BuildError {
+    BuildError::Field {
+        field: String::new(),
+        message: format!(
+            "arm `{}` has no `command` and no coordination commands it",
+            setup.arm.id
+        ),
+    }
 }
 
 /// The goals of a goal-oriented source in the arm's base frame (one for `GoalOriented`).
 pub fn goals_in_base(setup: &ArmSetup) -> Result<Vec<Isometry3<f64>>, BuildError> {
-    match &setup.command {
+    let command = setup.command.as_ref().ok_or_else(|| no_command(setup))?;
+    goals_for(command, &CommandTarget::of_arm(setup)?)
+}
+
+/// The goals of a goal-oriented `command` for `target`, in its `base` (one for
+/// `GoalOriented`, none for the other forms).
+pub fn goals_for(
+    command: &CommandConfig,
+    target: &CommandTarget,
+) -> Result<Vec<Isometry3<f64>>, BuildError> {
+    match command {
         CommandConfig::GoalOriented(g) => {
             if g.goals.is_some() {
                 return Err(BuildError::Field {
@@ -333,7 +390,7 @@ pub fn goals_in_base(setup: &ArmSetup) -> Result<Vec<Isometry3<f64>>, BuildError
                 field: String::new(),
                 message: "missing field `goal`".into(),
             })?;
-            Ok(vec![goal_in_base(setup, "goal", goal)?])
+            Ok(vec![goal_in_base(target, "goal", goal)?])
         }
         CommandConfig::Waypoints(g) => {
             if g.goal.is_some() {
@@ -356,7 +413,7 @@ pub fn goals_in_base(setup: &ArmSetup) -> Result<Vec<Isometry3<f64>>, BuildError
             goals
                 .iter()
                 .enumerate()
-                .map(|(i, g)| goal_in_base(setup, &format!("goals[{i}]"), g))
+                .map(|(i, g)| goal_in_base(target, &format!("goals[{i}]"), g))
                 .collect()
         }
         _ => Ok(Vec::new()),
@@ -372,11 +429,22 @@ pub fn build_kinematics(setup: &ArmSetup) -> Box<dyn rst_core::StateKinematics> 
 
 /// Build the command source of an arm; `dir` resolves relative data paths.
 pub fn build_command(setup: &ArmSetup, dir: &Path) -> Result<Box<dyn CommandSource>, BuildError> {
+    let command = setup.command.as_ref().ok_or_else(|| no_command(setup))?;
+    build_command_for(command, &CommandTarget::of_arm(setup)?, dir)
+}
+
+/// Build `command` for `target` (an arm, or an object a coordinator commands); `dir` resolves
+/// relative data paths.
+pub fn build_command_for(
+    command: &CommandConfig,
+    target: &CommandTarget,
+    dir: &Path,
+) -> Result<Box<dyn CommandSource>, BuildError> {
     use rst_command::PoseSpec;
-    let dof = setup.arm.model.dof();
-    Ok(match &setup.command {
+    let dof = target.dof;
+    Ok(match command {
         CommandConfig::GoalOriented(g) => {
-            let goal = goals_in_base(setup)?.remove(0);
+            let goal = goals_for(command, target)?.remove(0);
             let m = motion(g);
             let p = rst_command::goal::Params {
                 goal_in_base: PoseSpec::from_isometry(&goal),
@@ -390,10 +458,10 @@ pub fn build_command(setup: &ArmSetup, dir: &Path) -> Result<Box<dyn CommandSour
                 synchronize: m.synchronize,
                 approach_fraction: m.approach_fraction,
             };
-            Box::new(rst_command::GoalOriented::new(&setup.arm.model, &p).map_err(module_error)?)
+            Box::new(rst_command::GoalOriented::for_dof(dof, &p).map_err(module_error)?)
         }
         CommandConfig::Waypoints(g) => {
-            let goals = goals_in_base(setup)?;
+            let goals = goals_for(command, target)?;
             let m = motion(g);
             let p = rst_command::goal::WaypointParams {
                 goals: goals.iter().map(PoseSpec::from_isometry).collect(),
@@ -407,9 +475,7 @@ pub fn build_command(setup: &ArmSetup, dir: &Path) -> Result<Box<dyn CommandSour
                 synchronize: m.synchronize,
                 approach_fraction: m.approach_fraction,
             };
-            Box::new(
-                rst_command::GoalOriented::waypoints(&setup.arm.model, &p).map_err(module_error)?,
-            )
+            Box::new(rst_command::GoalOriented::waypoints_for_dof(dof, &p).map_err(module_error)?)
         }
         CommandConfig::Jog(j) => {
             let (a, b, c) = j.omega_deg_s;
@@ -627,7 +693,9 @@ pub fn build_plant(
 
 /// Build every module of an arm once (and drop them), so that errors surface at load time.
 pub(crate) fn check_arm(setup: &ArmSetup, dir: &Path) -> Result<(), (&'static str, BuildError)> {
-    build_command(setup, dir).map_err(|e| ("command", e))?;
+    if setup.command.is_some() {
+        build_command(setup, dir).map_err(|e| ("command", e))?;
+    }
     build_resolver(setup).map_err(|e| ("resolver", e))?;
     build_plant(setup, 0, 0).map_err(|e| ("plant", e))?;
     Ok(())

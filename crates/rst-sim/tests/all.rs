@@ -6,6 +6,7 @@ mod run_support;
 
 mod bundled_arms;
 mod cli;
+mod cooperative;
 mod cycle_counts;
 mod exit_codes;
 mod fuzz;

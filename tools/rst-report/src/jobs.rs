@@ -118,7 +118,7 @@ fn apply(edit: &Edit, arm: &mut rst_scenario::ArmFile, base: &Path) -> anyhow::R
             ),
         },
         Edit::Rotation(rpy) => match &mut arm.command {
-            CommandConfig::GoalOriented(g) => match &mut g.goal {
+            Some(CommandConfig::GoalOriented(g)) => match &mut g.goal {
                 Some(goal) if goal.relative => goal.rpy_deg = *rpy,
                 _ => bail!(
                     "{}: arm `{}`: a rotation needs a relative goal",
@@ -130,13 +130,13 @@ fn apply(edit: &Edit, arm: &mut rst_scenario::ArmFile, base: &Path) -> anyhow::R
                 "{}: arm `{}`: a rotation needs a GoalOriented command, not `{}`",
                 base.display(),
                 arm.id,
-                other.name()
+                other.as_ref().map_or("none", |c| c.name())
             ),
         },
         Edit::Plant(p) => arm.plant = p.clone(),
         Edit::InitialJoints(q) => arm.q0_deg = q.clone(),
         Edit::Displacement(d) => match &mut arm.command {
-            CommandConfig::GoalOriented(g) => match &mut g.goal {
+            Some(CommandConfig::GoalOriented(g)) => match &mut g.goal {
                 Some(goal) if goal.relative => goal.xyz_m = *d,
                 _ => bail!(
                     "{}: arm `{}`: a displacement needs a relative goal",
@@ -148,7 +148,7 @@ fn apply(edit: &Edit, arm: &mut rst_scenario::ArmFile, base: &Path) -> anyhow::R
                 "{}: arm `{}`: a displacement needs a GoalOriented command, not `{}`",
                 base.display(),
                 arm.id,
-                other.name()
+                other.as_ref().map_or("none", |c| c.name())
             ),
         },
     }

@@ -4,11 +4,11 @@
 #![allow(dead_code, clippy::unwrap_used)]
 
 use rst_core::{
-    ArmCycle, CommandSource, CommandStatus, JointCommand, JointFlags, JointState, JointVec, Module,
-    ModuleError, Plant, PlantOutput, PoseJacobian, Reasons, Resolver, ResolverInput,
-    StateKinematics, TaskCommand, Tick,
+    ArmCycle, CommandSource, CommandStatus, CoordinatedInputs, CoordinatedOutputs, Coordinator,
+    JointCommand, JointFlags, JointState, JointVec, Module, ModuleError, Plant, PlantOutput,
+    PoseJacobian, Reasons, Resolver, ResolverInput, StateKinematics, TaskCommand, Tick,
 };
-use rst_exec::{ArmModules, CycleSink, RunReport, SinkError};
+use rst_exec::{ArmModules, CoordinatedArm, CycleSink, RunReport, SinkError};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
@@ -413,6 +413,117 @@ pub fn mock_arm(id: &str, dof: usize, offset: f64, spec: ArmSpec) -> ArmModules 
     )
 }
 
+/// Mock arm `id` of [`mock_arm`] without its command source, for a coordinator to command.
+pub fn coordinated_arm(id: &str, dof: usize, offset: f64, spec: ArmSpec) -> CoordinatedArm {
+    let ArmModules {
+        id,
+        dof,
+        kinematics,
+        resolver,
+        plant,
+        ..
+    } = mock_arm(id, dof, offset, spec);
+    CoordinatedArm::new(id, dof, kinematics, resolver, plant)
+}
+
+/// The object commands a [`PullCoordinator`] wrote: (tick, command).
+pub type TaskLog = Arc<Mutex<Vec<(u64, TaskCommand)>>>;
+
+/// Test coordinator: pulls each arm toward the next arm's POR (`gain * (p_next - p_self)`,
+/// plus a small term of time and the arm's own sensed state), and commands the object with the
+/// mean of the arms' twists; `goal_index` is the tick, `position_error_m` the distance of the
+/// first two PORs. Can return `ModuleError::BoundExceeded` at a tick.
+pub struct PullCoordinator {
+    /// Arms it is built for.
+    pub arms: usize,
+    pub gain: f64,
+    /// Tick at which `step` returns `ModuleError::BoundExceeded`.
+    pub bound_at: Option<u64>,
+    pub calls: Arc<Calls>,
+    /// Every object command it wrote: (tick, command).
+    pub log: Option<TaskLog>,
+}
+
+impl PullCoordinator {
+    pub fn new(arms: usize) -> Self {
+        Self {
+            arms,
+            gain: 0.3,
+            bound_at: None,
+            calls: Arc::default(),
+            log: None,
+        }
+    }
+}
+
+impl Module for PullCoordinator {
+    fn kind(&self) -> &'static str {
+        "test_pull"
+    }
+    fn start(&mut self, _tick: &Tick) -> Result<(), ModuleError> {
+        self.calls.starts.fetch_add(1, Ordering::SeqCst);
+        Ok(())
+    }
+    fn stop(&mut self) -> Result<(), ModuleError> {
+        self.calls.stops.fetch_add(1, Ordering::SeqCst);
+        Ok(())
+    }
+}
+
+impl Coordinator for PullCoordinator {
+    fn arms(&self) -> usize {
+        self.arms
+    }
+
+    fn step(
+        &mut self,
+        tick: &Tick,
+        input: &dyn CoordinatedInputs,
+        object: &mut TaskCommand,
+        out: &mut dyn CoordinatedOutputs,
+    ) -> Result<(), ModuleError> {
+        self.calls.steps.fetch_add(1, Ordering::SeqCst);
+        if self.bound_at == Some(tick.index) {
+            return Err(ModuleError::BoundExceeded {
+                kind: "test_pull",
+                message: format!(
+                    "arm 1 drifted beyond the grasp tolerance at tick {}",
+                    tick.index
+                ),
+            });
+        }
+        let n = input.arms();
+        assert_eq!(n, out.arms());
+        object.twist_por_in_base.fill(0.0);
+        for a in 0..n {
+            let own = input.kinematics(a).base_from_por.translation.vector;
+            let next = input
+                .kinematics((a + 1) % n)
+                .base_from_por
+                .translation
+                .vector;
+            let q = input.state(a).sensed.q.sum();
+            let cmd = out.command(a);
+            for r in 0..3 {
+                cmd.twist_por_in_base[r] =
+                    self.gain * (next[r] - own[r]) + 1e-3 * (tick.t_s + q).sin();
+            }
+            cmd.status = CommandStatus::Cruise;
+            object.twist_por_in_base += cmd.twist_por_in_base;
+        }
+        object.twist_por_in_base /= n as f64;
+        object.status = CommandStatus::Cruise;
+        object.goal_index = tick.index as u32;
+        let p0 = input.kinematics(0).base_from_por.translation.vector;
+        let p1 = input.kinematics(1 % n).base_from_por.translation.vector;
+        object.position_error_m = (p1 - p0).norm();
+        if let Some(log) = &self.log {
+            log.lock().unwrap().push((tick.index, object.clone()));
+        }
+        Ok(())
+    }
+}
+
 /// A sink that fails (or panics) at a tick, and counts `finish` calls in a shared counter.
 pub struct FailingSink {
     pub fail_at: Option<u64>,
@@ -513,6 +624,24 @@ impl CycleSink for HashSink {
             self.eat(u64::from(c.joint_command.diagnostics.reasons.bits()));
         }
         self.cycles += 1;
+        Ok(())
+    }
+
+    /// The arms' cycle as in `cycle`, then every task tap's command (nothing without task
+    /// taps, so the per-arm graph hashes as before).
+    fn cycle_with_tasks(
+        &mut self,
+        tick: &Tick,
+        arms: &[ArmCycle],
+        tasks: &[TaskCommand],
+    ) -> Result<(), SinkError> {
+        self.cycle(tick, arms)?;
+        for t in tasks {
+            self.eat_all(t.twist_por_in_base.as_slice());
+            self.eat(t.status as u64);
+            self.eat(u64::from(t.goal_index));
+            self.eat(t.position_error_m.to_bits());
+        }
         Ok(())
     }
 

@@ -10,6 +10,11 @@ pub const RESOLVER: &str = "rst.ResolverDiagnostics";
 pub const EVENTS: &str = "rst.ArmEvents";
 /// Schema of `/coordination/error`.
 pub const COORDINATION: &str = "rst.CoordinationError";
+/// Schema of `/coordination/error` in a cooperative run (the fields of [`COORDINATION`] and the
+/// grasp errors).
+pub const COOPERATIVE_COORDINATION: &str = "rst.CooperativeCoordinationError";
+/// Schema of `/object/pose` (cooperative runs).
+pub const OBJECT_POSE: &str = "rst.ObjectPose";
 /// Foxglove's transform list.
 pub const FRAME_TRANSFORMS: &str = "foxglove.FrameTransforms";
 /// Foxglove's scene update.

@@ -250,56 +250,241 @@ pub fn events_schema() -> Value {
 
 /// Schema of `/coordination/error`.
 pub fn coordination_schema() -> Value {
-    let pair = object(
-        None,
+    coordination_schema_with(
+        names::COORDINATION,
         "Error of one arm's POR against the reference arm's",
-        vec![
-            ("arm", string("Arm id")),
-            ("position_m", num("|p_arm - p_ref| in world [m]")),
-            ("attitude_rad", num("Angle of R_arm R_ref^T [rad]")),
-            ("delta", xyz("p_arm - p_ref in world", "m")),
-            (
-                "position_drift_m",
-                num("|d - d_0|, d = p_arm - p_ref, d_0 its value at the first cycle [m]"),
-            ),
-            (
-                "attitude_drift_rad",
-                num("Angle of (R_arm R_ref^T)(R_arm,0 R_ref,0^T)^T: change since the first cycle [rad]"),
-            ),
-        ],
-    );
-    object(
-        Some(names::COORDINATION),
         "POR errors between the reference arm (arm 0) and every other arm, in world",
+        vec![],
+        vec![],
+    )
+}
+
+/// Schema of `/coordination/error` in a cooperative run: every field of
+/// [`coordination_schema`], and the relative grasp errors of the holding arms.
+pub fn cooperative_coordination_schema() -> Value {
+    let pair_grasp = vec![
+        (
+            "grasp_position_error_m",
+            num(
+                "Position error of this arm's grasp seen from the reference grasp against the \
+                 held relative pose, from the actual poses [m] (null when the arm holds \
+                 nothing or is the grasp reference)",
+            ),
+        ),
+        (
+            "grasp_attitude_error_rad",
+            num("Attitude error of the same relative grasp pose, actual [rad]"),
+        ),
+        (
+            "sensed_grasp_position_error_m",
+            num("Grasp position error from the sensed poses [m]"),
+        ),
+        (
+            "sensed_grasp_attitude_error_rad",
+            num("Grasp attitude error from the sensed poses [rad]"),
+        ),
+    ];
+    let grasp =
+        vec![
+        (
+            "grasp_reference_arm",
+            string("Id of the reference of the grasp errors (the cooperation's first arm)"),
+        ),
+        (
+            "grasp_position_error_m",
+            num("Largest position error, over the other holding arms, of the pose of its grasp \
+                 seen from the reference grasp against the held one, from the actual POR \
+                 poses [m]"),
+        ),
+        (
+            "grasp_attitude_error_rad",
+            num("Largest attitude error of the same, from the actual POR poses [rad]"),
+        ),
+        (
+            "sensed_grasp_position_error_m",
+            num("Largest grasp position error from the sensed POR poses [m]"),
+        ),
+        (
+            "sensed_grasp_attitude_error_rad",
+            num("Largest grasp attitude error from the sensed POR poses [rad]"),
+        ),
+    ];
+    coordination_schema_with(
+        names::COOPERATIVE_COORDINATION,
+        "Error of one arm's POR against the reference arm's, and of its grasp",
+        "POR errors between the reference arm (arm 0) and every other arm, in world, and the \
+         relative grasp errors of the arms holding the object",
+        pair_grasp,
+        grasp,
+    )
+}
+
+/// The coordination schema named `name`, with `pair_extra` after the fields of a pair and
+/// `extra` after the top-level fields.
+fn coordination_schema_with(
+    name: &str,
+    pair_desc: &str,
+    desc: &str,
+    pair_extra: Vec<(&'static str, Value)>,
+    extra: Vec<(&'static str, Value)>,
+) -> Value {
+    let mut pair_fields = vec![
+        ("arm", string("Arm id")),
+        ("position_m", num("|p_arm - p_ref| in world [m]")),
+        ("attitude_rad", num("Angle of R_arm R_ref^T [rad]")),
+        ("delta", xyz("p_arm - p_ref in world", "m")),
+        (
+            "position_drift_m",
+            num("|d - d_0|, d = p_arm - p_ref, d_0 its value at the first cycle [m]"),
+        ),
+        (
+            "attitude_drift_rad",
+            num(
+                "Angle of (R_arm R_ref^T)(R_arm,0 R_ref,0^T)^T: change since the first cycle [rad]",
+            ),
+        ),
+    ];
+    pair_fields.extend(pair_extra);
+    let pair = object(None, pair_desc, pair_fields);
+    let mut fields = with_header(vec![
+        ("reference_arm", string("Id of arm 0, the reference")),
+        (
+            "position_m",
+            num("Largest |p_arm - p_ref| over the other arms [m]"),
+        ),
+        (
+            "attitude_rad",
+            num("Largest rotation angle between the arm's and the reference's POR [rad]"),
+        ),
+        (
+            "position_rms_m",
+            num("RMS over the cycles so far of `position_m` [m]"),
+        ),
+        (
+            "attitude_rms_rad",
+            num("RMS over the cycles so far of `attitude_rad` [rad]"),
+        ),
+        (
+            "position_drift_m",
+            num("Largest `position_drift_m` over the other arms [m]"),
+        ),
+        (
+            "attitude_drift_rad",
+            num("Largest `attitude_drift_rad` over the other arms [rad]"),
+        ),
+        (
+            "pairs",
+            array(pair, "One entry per other arm, in setup order"),
+        ),
+    ]);
+    fields.extend(extra);
+    object(Some(name), desc, fields)
+}
+
+/// Schema of `/object/pose` (cooperative runs).
+pub fn object_pose_schema() -> Value {
+    object(
+        Some(names::OBJECT_POSE),
+        "The object the cooperating arms hold, in `world` (z up): its pose as the absolute \
+         pose of the arms' POR poses (rst_coordinate::CooperativeSpace::absolute_pose), from \
+         the actual and from the sensed joint angles, and the coordinator's object command. \
+         Non-finite values are null.",
         with_header(vec![
-            ("reference_arm", string("Id of arm 0, the reference")),
+            ("frame_id", string("Frame of every vector here: `world`")),
             (
-                "position_m",
-                num("Largest |p_arm - p_ref| over the other arms [m]"),
+                "valid",
+                boolean("False when a holding arm's actual joint angles were not finite"),
             ),
             (
-                "attitude_rad",
-                num("Largest rotation angle between the arm's and the reference's POR [rad]"),
+                "position",
+                xyz("Object position from the actual POR poses, in world", "m"),
             ),
             (
-                "position_rms_m",
-                num("RMS over the cycles so far of `position_m` [m]"),
+                "orientation",
+                quat("Object orientation from the actual POR poses, in world"),
             ),
             (
-                "attitude_rms_rad",
-                num("RMS over the cycles so far of `attitude_rad` [rad]"),
+                "rpy_rad",
+                rpy("The same orientation as roll, pitch, yaw (R = Rz Ry Rx)"),
             ),
             (
-                "position_drift_m",
-                num("Largest `position_drift_m` over the other arms [m]"),
+                "sensed_valid",
+                boolean("False when a holding arm's sensed joint angles were not finite"),
             ),
             (
-                "attitude_drift_rad",
-                num("Largest `attitude_drift_rad` over the other arms [rad]"),
+                "sensed_position",
+                xyz("Object position from the sensed POR poses, in world", "m"),
             ),
             (
-                "pairs",
-                array(pair, "One entry per other arm, in setup order"),
+                "sensed_orientation",
+                quat("Object orientation from the sensed POR poses, in world"),
+            ),
+            (
+                "sensed_rpy_rad",
+                rpy("The sensed orientation as roll, pitch, yaw"),
+            ),
+            (
+                "has_command",
+                boolean("An object command was recorded this cycle"),
+            ),
+            (
+                "commanded_velocity",
+                xyz(
+                    "Commanded linear velocity of the object origin, in world (null without a \
+                     command)",
+                    "m/s",
+                ),
+            ),
+            (
+                "commanded_angular_velocity",
+                xyz(
+                    "Commanded angular velocity of the object, in world",
+                    "rad/s",
+                ),
+            ),
+            (
+                "status",
+                string(
+                    "Object command status: idle, accelerating, cruise, decelerating, arrived, \
+                     stalled, streaming ('' without a command)",
+                ),
+            ),
+            (
+                "status_code",
+                int("Status as a number, idle = 0 .. streaming = 6, -1 without a command"),
+            ),
+            ("has_goal", boolean("The object command has a goal pose")),
+            (
+                "goal_index",
+                int("Index of the object's current goal in a waypoint list"),
+            ),
+            (
+                "goal",
+                object(
+                    None,
+                    "Goal pose of the object in world (null without a goal)",
+                    vec![
+                        ("position", xyz("Goal position in world", "m")),
+                        ("orientation", quat("Goal orientation in world")),
+                        ("rpy_rad", rpy("Goal orientation as roll, pitch, yaw")),
+                    ],
+                ),
+            ),
+            (
+                "position_error_m",
+                num("Remaining position error to the goal as the coordinator computed it [m]"),
+            ),
+            (
+                "angle_error_rad",
+                num("Remaining attitude error to the goal as the coordinator computed it [rad]"),
+            ),
+            (
+                "actual_position_error_m",
+                num("|p_goal - p_object| from the actual object pose [m] (null without a goal)"),
+            ),
+            (
+                "actual_angle_error_rad",
+                num("|rotvec(R_goal R_object^T)| from the actual object pose [rad]"),
             ),
         ]),
     )

@@ -9,7 +9,7 @@ use super::sink::{record_error_text, recorder_options, recorder_setup, RunSink};
 use crate::error::UsageError;
 use anyhow::Context;
 use rst_core::Diagnostics;
-use rst_exec::{ArmModules, ExecConfig, Executive, Pacing, RunOutcome};
+use rst_exec::{ArmModules, ExecConfig, Executive, GraphBuilder, Pacing, RunOutcome};
 use rst_record::McapRecorder;
 use rst_scenario::{modules, Scenario};
 use std::path::{Path, PathBuf};
@@ -123,8 +123,8 @@ pub fn prepare(
     scenario
         .cycles_for(scenario.duration_s)
         .map_err(|e| anyhow::anyhow!("{}: {e}", scenario.path.display()))?;
-    let arms = build_arms_with(scenario, diagnostics, options.fault)
-        .map_err(|e| anyhow::anyhow!("{e:#}"))?;
+    let graph =
+        build_graph(scenario, diagnostics, options.fault).map_err(|e| anyhow::anyhow!("{e:#}"))?;
     let mut config = ExecConfig::for_duration(1.0 / scenario.dt_s, scenario.duration_s)
         .map_err(|e| anyhow::anyhow!("{}: {e}", scenario.path.display()))?;
     config.stop_when_all_terminal = scenario.file.stop_when_done;
@@ -134,7 +134,7 @@ pub fn prepare(
             policy: scenario.file.overrun_policy,
         };
     }
-    Executive::new(config, arms).map_err(|e| anyhow::anyhow!("{e}"))
+    Executive::from_graph(config, graph).map_err(|e| anyhow::anyhow!("{e}"))
 }
 
 /// The file a run writes while it runs: `OUT.mcap.partial` beside `OUT.mcap`, renamed over it
@@ -237,6 +237,80 @@ pub fn build_arms_with(
             ))
         })
         .collect()
+}
+
+/// The graph of a loaded scenario: every arm's modules (see [`build_arms_with`]) and, when the
+/// scenario has a cooperative coordination, the coordinator in place of the coordinated arms'
+/// command sources (`rst_exec::CooperativeModules`). The arms' taps are in the scenario's arm
+/// order (a loaded scenario lists the coordinated arms first).
+pub fn build_graph(
+    s: &Scenario,
+    diagnostics: Diagnostics,
+    fault: Option<Fault>,
+) -> anyhow::Result<GraphBuilder> {
+    let Some(coop) = &s.coordination else {
+        let mut graph = GraphBuilder::new();
+        for arm in build_arms_with(s, diagnostics, fault)? {
+            arm.add_to(&mut graph);
+        }
+        return Ok(graph);
+    };
+    let dir = s.dir();
+    let mut held = Vec::with_capacity(coop.arms.len());
+    let mut others = Vec::new();
+    for (i, a) in s.arms.iter().enumerate() {
+        let ctx = |role: &str| {
+            format!(
+                "{}: arm `{}`: building the {role}",
+                s.path.display(),
+                a.arm.id
+            )
+        };
+        let mut resolver = modules::build_resolver(a)
+            .map_err(anyhow::Error::new)
+            .with_context(|| ctx("resolver"))?;
+        resolver.set_diagnostics(diagnostics);
+        if let (0, Some(f)) = (i, fault) {
+            resolver = f.wrap_resolver(resolver);
+        }
+        let plant = modules::build_plant(a, s.seed, i as u32)
+            .map_err(anyhow::Error::new)
+            .with_context(|| ctx("plant"))?;
+        let kinematics = modules::build_kinematics(a);
+        let dof = a.arm.model.dof();
+        if coop.arms.contains(&i) {
+            held.push(rst_exec::CoordinatedArm::new(
+                a.arm.id.clone(),
+                dof,
+                kinematics,
+                resolver,
+                plant,
+            ));
+        } else {
+            let source = modules::build_command(a, &dir)
+                .map_err(anyhow::Error::new)
+                .with_context(|| ctx("command source"))?;
+            others.push(ArmModules::new(
+                a.arm.id.clone(),
+                dof,
+                kinematics,
+                source,
+                resolver,
+                plant,
+            ));
+        }
+    }
+    let coordinator = rst_scenario::coordination::build(coop, &s.arms, &dir)
+        .map_err(anyhow::Error::new)
+        .with_context(|| format!("{}: building the coordinator", s.path.display()))?;
+    let mut graph = GraphBuilder::new();
+    rst_exec::CooperativeModules::new(Box::new(coordinator), held)
+        .add_to(&mut graph)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", s.path.display()))?;
+    for arm in others {
+        arm.add_to(&mut graph);
+    }
+    Ok(graph)
 }
 
 /// Wall time after which a run shows its progress bar.

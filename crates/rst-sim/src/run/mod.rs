@@ -27,11 +27,11 @@ mod sink;
 mod summary;
 
 pub use args::{command, RunArgs, TICK_LOG_ENV};
-pub use execute::{build_arms, build_arms_with, partial_path, prepare, run};
+pub use execute::{build_arms, build_arms_with, build_graph, partial_path, prepare, run};
 pub use fault::Fault;
 pub use options::{Output, RunOptions};
 pub use outcome::{failure, ExitKind, RunFailure, RunResult};
 pub use print::print_summary;
 pub use signals::Signals;
 pub use sink::{recorder_options, recorder_setup, RunSink, WriteSeek};
-pub use summary::{ArmSummary, CoordinationSummary, RunSummary};
+pub use summary::{ArmSummary, CoordinationSummary, GraspSummary, ObjectSummary, RunSummary};

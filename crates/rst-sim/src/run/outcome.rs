@@ -33,6 +33,8 @@ pub enum ExitKind {
     Write,
     /// 6: a real-time cycle overran with the `Abort` policy.
     Overrun,
+    /// 9: a coordination bound was exceeded (a grasp that cannot be held).
+    Coordination,
     /// 130: interrupted (SIGINT).
     Cancelled,
     /// 143: terminated (SIGTERM).
@@ -49,6 +51,7 @@ impl ExitKind {
             Self::Module => 4,
             Self::Write => 5,
             Self::Overrun => 6,
+            Self::Coordination => 9,
             Self::Cancelled => 130,
             Self::Terminated => 143,
             Self::HungUp => 129,
@@ -73,6 +76,13 @@ pub fn failure(r: &RunResult) -> Option<RunFailure> {
             ExecError::Cancelled { .. } => ExitKind::Cancelled,
             ExecError::Overrun { .. } => ExitKind::Overrun,
             ExecError::Sink { .. } => ExitKind::Write,
+            e if matches!(
+                e.module_error(),
+                Some(rst_core::ModuleError::BoundExceeded { .. })
+            ) =>
+            {
+                ExitKind::Coordination
+            }
             _ => ExitKind::Module,
         };
         let mut message = match (e, &r.record_error) {

@@ -82,16 +82,45 @@ pub fn print_summary(out: &mut dyn Write, r: &RunResult) -> std::io::Result<()> 
         }
         writeln!(out)?;
     }
-    if let Some(c) = &s.coordination {
+    if let Some(o) = &s.object {
         writeln!(out)?;
+        let arrival = o
+            .arrival_time_s
+            .map_or_else(|| "-".to_string(), |t| format!("{t:.2} s"));
+        let mm = |e: Option<f64>| e.map_or_else(|| "-".into(), |e| format!("{:.3}", e * 1e3));
+        let deg =
+            |e: Option<f64>| e.map_or_else(|| "-".into(), |e| format!("{:.4}", e.to_degrees()));
         writeln!(
             out,
-            "inter-arm POR error: position max {:.3} mm (rms {:.3} mm), attitude max {:.4} deg (rms {:.4} deg)",
-            c.max_position_m * 1e3,
-            c.rms_position_m * 1e3,
-            c.max_attitude_rad.to_degrees(),
-            c.rms_attitude_rad.to_degrees()
+            "object: {}, arrival {arrival}, error from its goal {} mm, {} deg",
+            o.status,
+            mm(o.final_position_error_m),
+            deg(o.final_angle_error_rad)
         )?;
+    }
+    if let Some(c) = &s.coordination {
+        if s.object.is_none() {
+            writeln!(out)?;
+        }
+        match &c.grasps {
+            // arms holding one object: the error that matters is the grasps'
+            Some(g) => writeln!(
+                out,
+                "relative grasp error: position max {:.3} mm (rms {:.3} mm), attitude max {:.4} deg (rms {:.4} deg)",
+                g.max_position_m * 1e3,
+                g.rms_position_m * 1e3,
+                g.max_attitude_rad.to_degrees(),
+                g.rms_attitude_rad.to_degrees()
+            )?,
+            None => writeln!(
+                out,
+                "inter-arm POR error: position max {:.3} mm (rms {:.3} mm), attitude max {:.4} deg (rms {:.4} deg)",
+                c.max_position_m * 1e3,
+                c.rms_position_m * 1e3,
+                c.max_attitude_rad.to_degrees(),
+                c.rms_attitude_rad.to_degrees()
+            )?,
+        }
     }
     let t = &r.report.timing;
     writeln!(out)?;

@@ -2,9 +2,9 @@
 //! summary, fed every cycle by the executive; and what the recorder is told about a scenario
 //! ([`recorder_setup`], [`recorder_options`]).
 
-use super::summary::{ArmSummary, CoordinationSummary, RunSummary};
+use super::summary::{ArmSummary, CoordinationSummary, GraspSummary, ObjectSummary, RunSummary};
 use nalgebra::{Isometry3, UnitQuaternion, Vector3};
-use rst_core::{ArmCycle, CommandStatus, JointFlags, Reasons, Tick};
+use rst_core::{ArmCycle, CommandStatus, JointFlags, Message, Reasons, TaskCommand, Tick};
 use rst_exec::{CycleSink, RunInfo, RunReport, SinkError};
 use rst_kinematics::{pose_error, ArmModel, Kinematics};
 use rst_record::{McapRecorder, RecordError, RecordReport, RecorderOptions, RecorderSetup};
@@ -78,6 +78,62 @@ fn actual_world_from_por(
     }
 }
 
+/// What the summary keeps of the object of a cooperative run.
+struct CooperationStats {
+    space: rst_coordinate::CooperativeSpace,
+    /// The actual POR poses in `world` of the coordinated arms (the first arms of the run).
+    por: Vec<Isometry3<f64>>,
+    /// The object's command of the last cycle.
+    command: TaskCommand,
+    arrival_tick: Option<u64>,
+    max: (f64, f64),
+    sum_sq: (f64, f64),
+    samples: u64,
+}
+
+impl CooperationStats {
+    fn update(&mut self, tick: &Tick, arms: &[ArmStats], object: Option<&TaskCommand>) {
+        for (p, a) in self.por.iter_mut().zip(arms) {
+            *p = a.world_from_por;
+        }
+        let e = rst_coordinate::grasp_error(&self.space, &self.por);
+        self.max.0 = self.max.0.max(e.position_m);
+        self.max.1 = self.max.1.max(e.attitude_rad);
+        self.sum_sq.0 += e.position_m * e.position_m;
+        self.sum_sq.1 += e.attitude_rad * e.attitude_rad;
+        self.samples += 1;
+        if let Some(c) = object {
+            self.command.copy_from_msg(c);
+            if self.arrival_tick.is_none() && c.status == CommandStatus::Arrived {
+                self.arrival_tick = Some(tick.index);
+            }
+        }
+    }
+
+    fn grasps(&self) -> GraspSummary {
+        let n = self.samples.max(1) as f64;
+        GraspSummary {
+            max_position_m: self.max.0,
+            rms_position_m: (self.sum_sq.0 / n).sqrt(),
+            max_attitude_rad: self.max.1,
+            rms_attitude_rad: (self.sum_sq.1 / n).sqrt(),
+        }
+    }
+
+    fn object(&self, dt_s: f64) -> ObjectSummary {
+        let error = self.command.goal_in_base.map(|goal| {
+            let e = pose_error(&goal, &self.space.absolute_pose(&self.por));
+            (e.fixed_rows::<3>(0).norm(), e.fixed_rows::<3>(3).norm())
+        });
+        ObjectSummary {
+            status: self.command.status.as_str().to_string(),
+            arrival_time_s: self.arrival_tick.map(|t| t as f64 * dt_s),
+            final_position_error_m: error.map(|e| e.0),
+            final_angle_error_rad: error.map(|e| e.1),
+        }
+    }
+}
+
 /// The sink of a run: MCAP recorder (optional) and the statistics of the summary.
 pub struct RunSink {
     recorder: Option<Recorder>,
@@ -88,6 +144,7 @@ pub struct RunSink {
     initial_offsets: Vec<Option<(Vector3<f64>, UnitQuaternion<f64>)>>,
     coordination: CoordinationSummary,
     coordination_sq: (f64, f64, u64),
+    cooperation: Option<CooperationStats>,
     tick_log: Option<std::fs::File>,
     dt_s: f64,
     name: String,
@@ -135,6 +192,23 @@ impl RunSink {
             initial_offsets: vec![None; n],
             coordination: CoordinationSummary::default(),
             coordination_sq: (0.0, 0.0, 0),
+            cooperation: scenario.coordination.as_ref().map(|c| {
+                let dofs: Vec<usize> = c
+                    .arms
+                    .iter()
+                    .map(|&i| scenario.arms[i].arm.model.dof())
+                    .collect();
+                CooperationStats {
+                    space: rst_coordinate::CooperativeSpace::new(c.grasps.clone(), &dofs)
+                        .expect("the scenario checked the grasps"),
+                    por: vec![Isometry3::identity(); c.arms.len()],
+                    command: TaskCommand::default(),
+                    arrival_tick: None,
+                    max: (0.0, 0.0),
+                    sum_sq: (0.0, 0.0),
+                    samples: 0,
+                }
+            }),
             tick_log: None,
             dt_s: scenario.dt_s,
             name: scenario.file.name.clone(),
@@ -217,7 +291,13 @@ impl RunSink {
 
     /// Update the statistics with one cycle; `recorded`: the recorder recorded it (and holds
     /// its poses).
-    fn update_stats(&mut self, tick: &Tick, cycles: &[ArmCycle], recorded: bool) {
+    fn update_stats(
+        &mut self,
+        tick: &Tick,
+        cycles: &[ArmCycle],
+        object: Option<&TaskCommand>,
+        recorded: bool,
+    ) {
         for (s, c) in self.arms.iter_mut().zip(cycles) {
             let q = c.actual.q.as_slice();
             for (i, (qi, pi)) in q.iter().zip(s.prev_q.iter_mut()).enumerate() {
@@ -254,6 +334,9 @@ impl RunSink {
                 }
             }
             self.update_coordination();
+            if let Some(c) = self.cooperation.as_mut() {
+                c.update(tick, &self.arms, object);
+            }
         }
     }
 
@@ -282,9 +365,11 @@ impl RunSink {
             CoordinationSummary {
                 rms_position_m: (self.coordination_sq.0 / n).sqrt(),
                 rms_attitude_rad: (self.coordination_sq.1 / n).sqrt(),
+                grasps: self.cooperation.as_ref().map(CooperationStats::grasps),
                 ..self.coordination.clone()
             }
         });
+        let object = self.cooperation.as_ref().map(|c| c.object(self.dt_s));
         let dt_s = self.dt_s;
         let recorder = self.recorder.as_ref().filter(|_| self.last_recorded);
         RunSummary {
@@ -319,6 +404,7 @@ impl RunSink {
                 })
                 .collect(),
             coordination,
+            object,
         }
     }
 }
@@ -329,11 +415,26 @@ impl CycleSink for RunSink {
     }
 
     fn cycle(&mut self, tick: &Tick, arms: &[ArmCycle]) -> Result<(), SinkError> {
-        let recorded = match self.recorder.as_mut().map(|r| r.record(tick, arms)) {
+        self.cycle_with_tasks(tick, arms, &[])
+    }
+
+    fn cycle_with_tasks(
+        &mut self,
+        tick: &Tick,
+        arms: &[ArmCycle],
+        tasks: &[TaskCommand],
+    ) -> Result<(), SinkError> {
+        // the only task tap of a run is the cooperative object's
+        let object = tasks.first();
+        let recorded = match self
+            .recorder
+            .as_mut()
+            .map(|r| r.record_with_object(tick, arms, object))
+        {
             Some(Err(e)) => {
                 // the statistics still count this cycle (from their own kinematics)
                 self.last_recorded = false;
-                self.update_stats(tick, arms, false);
+                self.update_stats(tick, arms, object, false);
                 let message = self.write_error_message(&e);
                 self.record_error = Some(message.clone());
                 return Err(SinkError::failed(message));
@@ -342,7 +443,7 @@ impl CycleSink for RunSink {
             None => false,
         };
         self.last_recorded = recorded;
-        self.update_stats(tick, arms, recorded);
+        self.update_stats(tick, arms, object, recorded);
         if let Some(log) = self.tick_log.as_mut() {
             writeln!(log, "{}", tick.index).map_err(SinkError::Io)?;
         }
@@ -405,6 +506,14 @@ pub fn recorder_setup(scenario: &Scenario) -> RecorderSetup {
         parameters_format: "application/json".into(),
         seed: scenario.seed,
         rate_hz: 1.0 / scenario.dt_s,
+        cooperation: scenario
+            .coordination
+            .as_ref()
+            .map(|c| rst_record::CooperationSetup {
+                arms: c.arms.clone(),
+                object_from_grasp: c.grasps.clone(),
+                size_m: [c.size_m.0, c.size_m.1, c.size_m.2],
+            }),
     }
 }
 
@@ -431,7 +540,7 @@ fn parameters_si(s: &Scenario) -> String {
         world_from_base_quat_wxyz: [f64; 4],
         por_offset_m: [f64; 3],
         q0_rad: Vec<f64>,
-        command: &'a rst_scenario::CommandConfig,
+        command: &'a Option<rst_scenario::CommandConfig>,
         goals_in_base: Vec<[f64; 7]>,
         resolver: &'a rst_scenario::ResolverConfig,
         plant: rst_arm_sim::Params,

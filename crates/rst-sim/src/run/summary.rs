@@ -41,6 +41,37 @@ pub struct CoordinationSummary {
     pub max_attitude_rad: f64,
     /// RMS attitude error \[rad\].
     pub rms_attitude_rad: f64,
+    /// The grasps of a cooperative run (none otherwise).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub grasps: Option<GraspSummary>,
+}
+
+/// The relative grasp error of a cooperative run, from the actual poses: the largest, over the
+/// arms after the first, of grasp `i` seen from grasp 0 against the held one.
+#[derive(Clone, Debug, Default, Serialize, PartialEq)]
+pub struct GraspSummary {
+    /// Largest relative grasp position error \[m\].
+    pub max_position_m: f64,
+    /// RMS of it over the run \[m\].
+    pub rms_position_m: f64,
+    /// Largest relative grasp attitude error \[rad\].
+    pub max_attitude_rad: f64,
+    /// RMS of it \[rad\].
+    pub rms_attitude_rad: f64,
+}
+
+/// The object of a cooperative run.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct ObjectSummary {
+    /// Command status at the end (`arrived`, `stalled`, ...).
+    pub status: String,
+    /// Time of arrival \[s\], when it arrived.
+    pub arrival_time_s: Option<f64>,
+    /// Position error of the actual object pose (from the actual POR poses) from its goal at
+    /// the end \[m\].
+    pub final_position_error_m: Option<f64>,
+    /// Angle error of it \[rad\].
+    pub final_angle_error_rad: Option<f64>,
 }
 
 /// The deterministic run summary (no wall-clock data): printed, and written into the MCAP.
@@ -62,4 +93,7 @@ pub struct RunSummary {
     pub arms: Vec<ArmSummary>,
     /// Inter-arm errors (runs of two or more arms).
     pub coordination: Option<CoordinationSummary>,
+    /// The object the arms hold (cooperative runs).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub object: Option<ObjectSummary>,
 }

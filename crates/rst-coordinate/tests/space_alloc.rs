@@ -1,0 +1,126 @@
+//! The cooperative task space's pose and Jacobian methods allocate nothing once the space and
+//! the output matrices exist. Its own test binary: it installs the counting allocator (counts
+//! are per thread).
+
+use nalgebra::{DMatrix, Isometry3, Matrix6xX, Vector3};
+use rst_coordinate::space::{
+    pair_absolute_jacobian, pair_absolute_pose, pair_relative_jacobian, pair_relative_pose,
+    CooperativeSpace,
+};
+use rst_kinematics::{ArmModel, Kinematics};
+use rst_testkit::alloc::{count_allocations, CountingAllocator};
+
+#[global_allocator]
+static ALLOC: CountingAllocator = CountingAllocator;
+
+/// `n` joint vectors spread over the model's range.
+fn poses(arm: &ArmModel, n: usize, phase: usize) -> Vec<Vec<f64>> {
+    (0..n)
+        .map(|k| {
+            arm.joints()
+                .iter()
+                .enumerate()
+                .map(|(i, j)| {
+                    let t = ((k * 7 + i * 3 + phase) % 11) as f64 / 10.0;
+                    j.low_rad.max(-3.0) + t * (j.high_rad.min(3.0) - j.low_rad.max(-3.0))
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// Three arms (K-1607, Panda, K-1607) with general grasps at 50 poses: every pose and Jacobian
+/// method of the space, and the pair functions, allocate nothing.
+#[test]
+fn space_poses_and_jacobians_allocate_nothing() {
+    let k1607 = rst_testkit::k1607();
+    let panda = ArmModel::from_ron_file(rst_testkit::arm_path("franka_panda.ron"))
+        .expect("shipped Panda loads");
+    let models = [&k1607, &panda, &k1607];
+    let bases = [
+        Isometry3::new(Vector3::new(0.0, 0.6, 0.0), Vector3::new(0.0, 0.0, 0.3)),
+        Isometry3::new(Vector3::new(0.0, -0.6, 0.0), Vector3::new(0.0, 0.0, -0.4)),
+        Isometry3::new(Vector3::new(0.8, 0.0, 0.2), Vector3::new(0.1, 0.0, 3.0)),
+    ];
+    let grasps = vec![
+        Isometry3::new(Vector3::new(0.0, 0.2, 0.0), Vector3::new(1.5, 0.0, 0.0)),
+        Isometry3::new(Vector3::new(0.0, -0.2, 0.0), Vector3::new(-1.5, 0.0, 0.0)),
+        Isometry3::new(Vector3::new(0.2, 0.0, 0.05), Vector3::new(0.0, 1.0, 0.5)),
+    ];
+    let dofs: Vec<usize> = models.iter().map(|m| m.dof()).collect();
+    let mut space = CooperativeSpace::new(grasps, &dofs).expect("valid space");
+    let mut kin: Vec<Kinematics> = models.iter().map(|m| Kinematics::new(m)).collect();
+    let per_arm: Vec<Vec<Vec<f64>>> = models
+        .iter()
+        .enumerate()
+        .map(|(i, m)| poses(m, 50, i))
+        .collect();
+    // cycles[k][i]: arm i's joints in cycle k
+    let cycles: Vec<Vec<&[f64]>> = (0..50)
+        .map(|k| per_arm.iter().map(|q| q[k].as_slice()).collect())
+        .collect();
+    let mut por = [Isometry3::identity(); 3];
+    let mut jac_world = [
+        Matrix6xX::zeros(dofs[0]),
+        Matrix6xX::zeros(dofs[1]),
+        Matrix6xX::zeros(dofs[2]),
+    ];
+    let mut out = space.jacobian_zeros();
+    let mut pair_out = DMatrix::zeros(6, dofs[0] + dofs[1]);
+
+    let (sum, count) = count_allocations(|| {
+        let mut sum = 0.0;
+        for cycle in &cycles {
+            for (i, q) in cycle.iter().enumerate() {
+                kin[i].update(models[i], q).expect("valid pose");
+                por[i] = bases[i] * kin[i].base_from_por();
+                let r = bases[i].rotation;
+                for (c, col) in kin[i].jacobian().column_iter().enumerate() {
+                    let v = r * Vector3::new(col[0], col[1], col[2]);
+                    let w = r * Vector3::new(col[3], col[4], col[5]);
+                    for row in 0..3 {
+                        jac_world[i][(row, c)] = v[row];
+                        jac_world[i][(row + 3, c)] = w[row];
+                    }
+                }
+            }
+            let refs = [&jac_world[0], &jac_world[1], &jac_world[2]];
+            let abs = space.absolute_pose(&por);
+            sum += abs.translation.vector.x + space.object_estimate(2, &por[2]).rotation.w;
+            sum += space.held_relative(1).translation.vector.y;
+            sum += space.grasp_target(&abs, 2).translation.vector.z;
+            space
+                .absolute_jacobian(&por, &refs, &mut out)
+                .expect("shapes match");
+            sum += out[(5, 3)];
+            for i in 1..3 {
+                sum += space.relative_pose(&por, i).translation.vector.x;
+                space
+                    .relative_jacobian(&por, &refs, i, &mut out)
+                    .expect("shapes match");
+                sum += out[(0, 1)];
+            }
+            sum += pair_absolute_pose(&por[0], &por[1]).rotation.i;
+            sum += pair_relative_pose(&por[0], &por[1]).rotation.j;
+            pair_absolute_jacobian(&por[0], refs[0], &por[1], refs[1], &mut pair_out)
+                .expect("shapes match");
+            sum += pair_out[(4, 9)];
+            pair_relative_jacobian(&por[0], refs[0], &por[1], refs[1], &mut pair_out)
+                .expect("shapes match");
+            sum += pair_out[(2, 2)];
+        }
+        sum
+    });
+    assert!(sum.is_finite());
+    assert_eq!(count, 0, "the space allocated {count} times in 50 cycles");
+}
+
+/// The counter sees allocations (the test above could fail).
+#[test]
+fn counter_counts_an_allocation() {
+    let (space, count) = count_allocations(|| {
+        CooperativeSpace::new(vec![Isometry3::identity(); 2], &[7, 7]).expect("valid space")
+    });
+    assert_eq!(space.arms(), 2);
+    assert!(count >= 1);
+}
