@@ -126,6 +126,11 @@ impl Params {
     }
 }
 
+/// The condition number of an arm's POR Jacobian above which a violated bound's message calls
+/// the arm near a singularity: the resolvers' default `near_singular` threshold
+/// (`rst_resolve::Params::condition_warning`).
+pub const NEAR_SINGULAR_CONDITION: f64 = 100.0;
+
 /// A length in millimetres for a message, to the micrometre.
 fn mm(m: f64) -> String {
     format!("{:.3}", m * 1e3)
@@ -347,16 +352,26 @@ impl Grasped {
                 parts.push(format!("joint {} rate limited", j + 1));
             }
         }
-        let sigma = input
+        let sv = input
             .kinematics(i)
             .jac_por_in_base
             .clone()
             .svd(false, false)
-            .singular_values
-            .iter()
-            .copied()
-            .fold(f64::INFINITY, f64::min);
-        parts.push(format!("smallest singular value {sigma:.4}"));
+            .singular_values;
+        let (lo, hi) = sv.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), s| {
+            (lo.min(*s), hi.max(*s))
+        });
+        let condition = hi / lo;
+        if condition > NEAR_SINGULAR_CONDITION {
+            parts.push(format!(
+                "near a singularity: condition number {condition:.0}, smallest singular value \
+                 {lo:.4}"
+            ));
+        } else {
+            parts.push(format!(
+                "condition number {condition:.1}, smallest singular value {lo:.4}"
+            ));
+        }
         let target = self
             .space
             .grasp_target(&self.space.absolute_pose(&self.por), i);

@@ -242,14 +242,19 @@ impl Rig {
 
     /// The stacked task, computed here from the space: `(J_R, x_R, J_A)`.
     fn task(&self, params: &Params) -> (DMatrix<f64>, DVector<f64>, DMatrix<f64>) {
-        let mut space = CooperativeSpace::new(self.grasps.to_vec(), &self.dofs()).unwrap();
+        let mut space =
+            CooperativeSpace::new(self.grasps.to_vec(), &self.dofs()).expect("valid grasps");
         let jw = [self.jac_world(0), self.jac_world(1)];
         let refs = [&jw[0], &jw[1]];
         let por = self.por();
         let mut j_rel = space.jacobian_zeros();
-        space.relative_jacobian(&por, &refs, 1, &mut j_rel).unwrap();
+        space
+            .relative_jacobian(&por, &refs, 1, &mut j_rel)
+            .expect("shapes match");
         let mut j_abs = space.jacobian_zeros();
-        space.absolute_jacobian(&por, &refs, &mut j_abs).unwrap();
+        space
+            .absolute_jacobian(&por, &refs, &mut j_abs)
+            .expect("shapes match");
         let e = pose_error(&space.held_relative(1), &space.relative_pose(&por, 1));
         let x_rel = DVector::from_fn(6, |r, _| {
             e[r] * if r < 3 {
@@ -614,18 +619,12 @@ fn diagnostics_are_exact_on_request_and_never_change_the_rates() {
     exact.set_diagnostics(Diagnostics::Exact);
     let (_, a) = r.step_joint(&mut cheap).unwrap();
     let (_, b) = r.step_joint(&mut exact).unwrap();
-    for i in 0..2 {
-        assert_eq!(a.joints[i].qd, b.joints[i].qd);
-        assert_eq!(
-            a.joints[i].diagnostics.reasons,
-            b.joints[i].diagnostics.reasons
-        );
-        assert_eq!(
-            a.joints[i].diagnostics.weights.as_slice(),
-            weights[i].as_slice()
-        );
-        assert_eq!(b.joints[i].diagnostics.damping, 1e-3);
-        assert!(b.joints[i].diagnostics.reasons.contains(Reasons::DAMPED));
+    for ((a, b), w) in a.joints.iter().zip(&b.joints).zip(&weights) {
+        assert_eq!(a.qd, b.qd);
+        assert_eq!(a.diagnostics.reasons, b.diagnostics.reasons);
+        assert_eq!(a.diagnostics.weights.as_slice(), w.as_slice());
+        assert_eq!(b.diagnostics.damping, 1e-3);
+        assert!(b.diagnostics.reasons.contains(Reasons::DAMPED));
     }
     // the levels' weighted Jacobians J_R W^1/2 and J_A W^1/2 P
     let (j_rel, _, j_abs) = r.task(&params);

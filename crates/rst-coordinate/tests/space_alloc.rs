@@ -1,11 +1,18 @@
 //! The cooperative task space's pose and Jacobian methods allocate nothing once the space and
-//! the output matrices exist. Its own test binary: it installs the counting allocator (counts
-//! are per thread).
+//! the output matrices exist, and neither does a step of either coordinator (the per-arm
+//! `Cooperative`, the joint `CooperativeJoint` in both diagnostics modes, rate limited or not).
+//! Its own test binary: it installs the counting allocator (counts are per thread).
 
 use nalgebra::{DMatrix, Isometry3, Matrix6xX, Vector3};
 use rst_coordinate::space::{
     pair_absolute_jacobian, pair_absolute_pose, pair_relative_jacobian, pair_relative_pose,
     CooperativeSpace,
+};
+use rst_coordinate::{Cooperative, CooperativeJoint, CoordinatedArm, JointParams, Params};
+use rst_core::{
+    CommandSource, CommandStatus, CoordinatedInputs, CoordinatedJointOutputs, CoordinatedOutputs,
+    Coordinator, Diagnostics, JointCommand, JointCoordinator, JointState, Module, ModuleError,
+    PlantOutput, PoseJacobian, TaskCommand, Tick, Twist,
 };
 use rst_kinematics::{ArmModel, Kinematics};
 use rst_testkit::alloc::{count_allocations, CountingAllocator};
@@ -123,4 +130,192 @@ fn counter_counts_an_allocation() {
     });
     assert_eq!(space.arms(), 2);
     assert!(count >= 1);
+}
+
+/// The object's command source of the coordinator tests: a constant twist in `world`, the
+/// goal where the object is.
+struct Constant;
+
+impl Module for Constant {
+    fn kind(&self) -> &'static str {
+        "constant"
+    }
+}
+
+impl CommandSource for Constant {
+    fn step(
+        &mut self,
+        tick: &Tick,
+        _sensed: &JointState,
+        kinematics: &PoseJacobian,
+        out: &mut TaskCommand,
+    ) -> Result<(), ModuleError> {
+        let s = (tick.t_s * 3.0).sin();
+        out.twist_por_in_base = Twist::new(0.02 * s, -0.01, 0.015, 0.05, 0.02 * s, -0.03);
+        out.status = CommandStatus::Cruise;
+        out.goal_in_base = Some(kinematics.base_from_por);
+        Ok(())
+    }
+}
+
+struct Arms {
+    states: Vec<PlantOutput>,
+    kinematics: Vec<PoseJacobian>,
+}
+
+impl CoordinatedInputs for Arms {
+    fn arms(&self) -> usize {
+        self.states.len()
+    }
+    fn state(&self, arm: usize) -> &PlantOutput {
+        &self.states[arm]
+    }
+    fn kinematics(&self, arm: usize) -> &PoseJacobian {
+        &self.kinematics[arm]
+    }
+}
+
+struct Outs {
+    commands: Vec<TaskCommand>,
+    joints: Vec<JointCommand>,
+}
+
+impl CoordinatedOutputs for Outs {
+    fn arms(&self) -> usize {
+        self.commands.len()
+    }
+    fn command(&mut self, arm: usize) -> &mut TaskCommand {
+        &mut self.commands[arm]
+    }
+}
+
+impl CoordinatedJointOutputs for Outs {
+    fn arms(&self) -> usize {
+        self.commands.len()
+    }
+    fn command(&mut self, arm: usize) -> &mut TaskCommand {
+        &mut self.commands[arm]
+    }
+    fn joint_command(&mut self, arm: usize) -> &mut JointCommand {
+        &mut self.joints[arm]
+    }
+}
+
+/// Three arms (K-1607, Panda, K-1607) holding one object, stepped over 50 poses near their
+/// grasps by both coordinators: no step allocates, with exact or cheap diagnostics, with the
+/// rates scaled to their limits or not, with weights and damping.
+#[test]
+fn coordinator_steps_allocate_nothing() {
+    let k1607 = rst_testkit::k1607();
+    let panda = ArmModel::from_ron_file(rst_testkit::arm_path("franka_panda.ron"))
+        .expect("shipped Panda loads");
+    let models = [&k1607, &panda, &k1607];
+    let bases = [
+        Isometry3::new(Vector3::new(0.0, 0.6, 0.0), Vector3::new(0.0, 0.0, 0.3)),
+        Isometry3::new(Vector3::new(0.0, -0.6, 0.0), Vector3::new(0.0, 0.0, -0.4)),
+        Isometry3::new(Vector3::new(0.8, 0.0, 0.2), Vector3::new(0.1, 0.0, 3.0)),
+    ];
+    let dofs: Vec<usize> = models.iter().map(|m| m.dof()).collect();
+    let per_arm: Vec<Vec<Vec<f64>>> = models
+        .iter()
+        .enumerate()
+        .map(|(i, m)| poses(m, 50, i))
+        .collect();
+    // kinematics of every cycle, and grasps that hold the object at the first cycle's poses
+    let cycles: Vec<Vec<PoseJacobian>> = (0..50)
+        .map(|k| {
+            (0..3)
+                .map(|i| {
+                    rst_testkit::pose_jacobian(
+                        models[i],
+                        &nalgebra::DVector::from_column_slice(&per_arm[i][k]),
+                    )
+                })
+                .collect()
+        })
+        .collect();
+    let por0: Vec<Isometry3<f64>> = (0..3)
+        .map(|i| bases[i] * cycles[0][i].base_from_por)
+        .collect();
+    let object = Isometry3::from_parts(por0[0].translation, por0[1].rotation);
+    let arms: Vec<CoordinatedArm> = (0..3)
+        .map(|i| CoordinatedArm {
+            id: format!("arm{i}"),
+            dof: dofs[i],
+            world_from_base: bases[i],
+            object_from_grasp: object.inverse() * por0[i],
+        })
+        .collect();
+    // the grasp bound never trips: the step runs to its end every cycle
+    let params = Params {
+        max_grasp_error_m: 1e3,
+        max_grasp_error_rad: 10.0,
+        ..Params::default()
+    };
+    let joint_params = JointParams {
+        damping: 1e-3,
+        weights: Some(dofs.iter().map(|&n| vec![1.5; n]).collect()),
+    };
+    let mut per_arm_form =
+        Cooperative::new(arms.clone(), Box::new(Constant), &params).expect("valid");
+    let mut joint_forms: Vec<CooperativeJoint> =
+        [(0.2, Diagnostics::Cheap), (1e9, Diagnostics::Exact)]
+            .into_iter()
+            .map(|(limit, diagnostics)| {
+                let limits = dofs.iter().map(|&n| vec![limit; n]).collect();
+                let mut c = CooperativeJoint::new(
+                    arms.clone(),
+                    limits,
+                    Box::new(Constant),
+                    &params,
+                    &joint_params,
+                )
+                .expect("valid");
+                c.set_diagnostics(diagnostics);
+                c
+            })
+            .collect();
+    let mut inputs = Arms {
+        states: dofs
+            .iter()
+            .map(|&n| PlantOutput::at_rest(&nalgebra::DVector::zeros(n)))
+            .collect(),
+        kinematics: cycles[0].clone(),
+    };
+    let mut out = Outs {
+        commands: vec![TaskCommand::default(); 3],
+        joints: dofs.iter().map(|&n| JointCommand::zeros(n)).collect(),
+    };
+    let mut object = TaskCommand::default();
+
+    let (sum, count) = count_allocations(|| {
+        let mut sum = 0.0;
+        for (k, kinematics) in cycles.iter().enumerate() {
+            for (dst, src) in inputs.kinematics.iter_mut().zip(kinematics) {
+                dst.base_from_por = src.base_from_por;
+                dst.jac_por_in_base.copy_from(&src.jac_por_in_base);
+            }
+            let tick = Tick::new(k as u64, 0.01);
+            Coordinator::step(&mut per_arm_form, &tick, &inputs, &mut object, &mut out)
+                .expect("a step");
+            sum += out.commands[2].twist_por_in_base[1];
+            for c in &mut joint_forms {
+                JointCoordinator::step(c, &tick, &inputs, &mut object, &mut out).expect("a step");
+                sum += out.joints[1].qd[3] + out.joints[2].diagnostics.sigma_min;
+                sum += out.commands[0].twist_por_in_base[4];
+            }
+        }
+        sum
+    });
+    assert!(sum.is_finite());
+    assert_eq!(
+        count, 0,
+        "the coordinators allocated {count} times in 50 cycles"
+    );
+    // both joint forms ran their whole solve: the limited one scaled its rates
+    assert!(out.joints[0].diagnostics.rate_scale == 1.0);
+    let mut c = joint_forms.remove(0);
+    JointCoordinator::step(&mut c, &Tick::new(50, 0.01), &inputs, &mut object, &mut out)
+        .expect("a step");
+    assert!(out.joints[0].diagnostics.rate_scale < 1.0);
 }

@@ -9,3 +9,4 @@ mod coordinated;
 mod exec;
 mod failures;
 mod graph;
+mod joint_coordinated;

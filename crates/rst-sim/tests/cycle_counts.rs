@@ -25,6 +25,12 @@ use rst_testkit::alloc::CountingAllocator;
 #[global_allocator]
 static ALLOC: CountingAllocator = CountingAllocator;
 
+/// `scenarios/dual_arm_cooperative.ron`: the same arms holding one object.
+fn cooperative() -> Scenario {
+    Scenario::load(rst_testkit::workspace_root().join("scenarios/dual_arm_cooperative.ron"))
+        .unwrap()
+}
+
 /// `scenarios/dual_arm.ron` with its first `arms` arms.
 fn scenario(arms: usize) -> Scenario {
     let path = rst_testkit::workspace_root().join("scenarios/dual_arm.ron");
@@ -42,13 +48,13 @@ fn run(s: &Scenario, ticks: u64, record: bool, threads: Threads, probe: bool) ->
     } else {
         Diagnostics::Cheap
     };
-    let arms = run::build_arms_with(s, diagnostics, None).unwrap();
+    let graph = run::build_graph(s, diagnostics, None).unwrap();
     let mut config = ExecConfig::new(1.0 / s.dt_s, ticks);
     config.threads = threads;
     if probe {
         config.alloc_probe = Some(rst_testkit::alloc::allocations);
     }
-    let exec = Executive::new(config, arms).unwrap();
+    let exec = Executive::from_graph(config, graph).unwrap();
     let recorder = record.then(|| {
         let out: Box<dyn WriteSeek> = Box::new(Discard::new());
         McapRecorder::new(out, &run::recorder_setup(s), &run::recorder_options(s)).unwrap()
@@ -63,7 +69,11 @@ fn run(s: &Scenario, ticks: u64, record: bool, threads: Threads, probe: bool) ->
 
 /// FK passes per cycle: the difference of a 60-tick and a 20-tick run over 40 ticks.
 fn passes_per_cycle(arms: usize, record: bool) -> f64 {
-    let s = scenario(arms);
+    passes_per_cycle_of(&scenario(arms), record)
+}
+
+fn passes_per_cycle_of(s: &Scenario, record: bool) -> f64 {
+    let s = s.clone();
     let (_, long) = run(&s, 60, record, Threads::Single, false);
     let (_, short) = run(&s, 20, record, Threads::Single, false);
     (long - short) as f64 / 40.0
@@ -78,13 +88,25 @@ fn forward_kinematics_runs_twice_per_arm_per_cycle() {
     assert_eq!(passes_per_cycle(2, false), 4.0);
     // and a single arm without a recorder needs only the sensed state's
     assert_eq!(passes_per_cycle(1, false), 1.0);
+    // two arms holding an object: the coordinator reads the kinematics stages' poses (no FK of
+    // its own); the recorder adds the sensed poses (for the sensed object pose and grasp error)
+    assert_eq!(passes_per_cycle_of(&cooperative(), false), 4.0);
+    assert_eq!(passes_per_cycle_of(&cooperative(), true), 6.0);
 }
 
 #[test]
 fn the_cycle_allocates_nothing_after_start_in_both_drivers() {
-    let s = scenario(2);
+    // Run 5, and the same arms holding one object (the coordinator's cycle); the recorder's
+    // own cycle is tested in rst-record (its chunk buffers grow until the first chunk closes)
+    for s in [scenario(2), cooperative()] {
+        allocates_nothing(&s, false);
+    }
+}
+
+fn allocates_nothing(s: &Scenario, record: bool) {
+    let s = s.clone();
     for threads in [Threads::Single, Threads::PerStage] {
-        let (report, _) = run(&s, 150, false, threads, true);
+        let (report, _) = run(&s, 150, record, threads, true);
         assert!(
             !report.allocations.is_empty(),
             "{threads:?}: nothing measured"

@@ -25,8 +25,13 @@ fn documented() -> Vec<(i32, bool)> {
 
 /// A copy of the dual-arm scenario in `dir` with `edits` applied (each `from` once).
 fn dual_arm_with(dir: &Path, name: &str, edits: &[(&str, &str)]) -> String {
+    bundled_with("dual_arm.ron", dir, name, edits)
+}
+
+/// A copy of the bundled scenario `bundled` in `dir` with `edits` applied (each `from` once).
+fn bundled_with(bundled: &str, dir: &Path, name: &str, edits: &[(&str, &str)]) -> String {
     let root = rst_testkit::workspace_root();
-    let text = std::fs::read_to_string(root.join("scenarios/dual_arm.ron")).unwrap();
+    let text = std::fs::read_to_string(root.join("scenarios").join(bundled)).unwrap();
     let arms = root.join("scenarios/arms");
     let text = text.replace("\"arms/", &format!("\"{}/", arms.display()));
     let path = write(dir, name, &edit(&text, edits));
@@ -86,6 +91,16 @@ fn every_documented_exit_code_is_the_programs() {
                     ],
                 );
                 rst_sim(&[&fast, "--realtime", "--no-record"])
+            }
+            9 => {
+                // the object's goal 2 m away: out of the arms' reach, their grasps drift apart
+                let far = bundled_with(
+                    "dual_arm_cooperative.ron",
+                    d,
+                    "far.ron",
+                    &[("xyz_m: (0.0, 0.40, -0.45)", "xyz_m: (0.0, 2.0, -0.45)")],
+                );
+                rst_sim(&[&far, "--no-record"])
             }
             129 => signalled(d, "HUP"),
             130 => signalled(d, "INT"),
