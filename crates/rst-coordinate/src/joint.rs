@@ -26,24 +26,29 @@
 //!    `W = A^-1`), with the damping factor `lambda` ([`JointParams::damping`]):
 //!
 //!    ```text
-//!    M_R  = J_R W J_R^T                          (6(N-1) x 6(N-1), SPD; Cholesky)
-//!    qd_1 = W J_R^T (M_R + lambda^2 I)^-1 x_R     level 1: the relative task
-//!    Q    = W - W J_R^T M_R^-1 J_R W              the A-orthogonal projector onto null(J_R), times W
-//!    C    = J_R W J_A^T                           (6(N-1) x 6)
-//!    M_A  = J_A Q J_A^T = J_A W J_A^T - C^T M_R^-1 C   (6 x 6; eigen-decomposed)
+//!    M_R  = J_R W J_R^T                            6(N-1) x 6(N-1), SPD: Cholesky
+//!    qd_1 = W J_R^T (M_R + lambda^2 I)^-1 x_R       level 1: the relative task
+//!    Q    = W - W J_R^T M_R^-1 J_R W                W times the A-orthogonal projector on null(J_R)
+//!    C    = J_R W J_A^T                             6(N-1) x 6
+//!    M_A  = J_A Q J_A^T = J_A W J_A^T - C^T M_R^-1 C      6 x 6, positive semi-definite
 //!    qd   = qd_1 + Q J_A^T (M_A + lambda^2 I)^+ (x_A - J_A qd_1)   level 2: the absolute task
 //!    ```
 //!
 //!    `Q J_A^T b` is evaluated as `W (J_A^T b - J_R^T (M_R^-1 C) b)`: no `n x n` matrix is
-//!    formed. `(M_A + lambda^2 I)^+` inverts the eigenvalues of `M_A` above `1e-12` of its
-//!    largest (singular values of the projected, weighted absolute Jacobian above `1e-6` of
-//!    the largest) and drops the others: those are absolute directions that no joint motion
-//!    keeping the relative task can give, so the absolute task is met as well as it can be
-//!    (least squares) without disturbing the relative one. The projector is built from the
-//!    *undamped* `M_R` (Chiaverini 1997: a damped projector lets the second level leak into
-//!    the first, and the leak grows as the second level nears a conflict), so `J_R Q = 0` and
-//!    level 2 never changes `J_R qd`. A numerically singular `M_R` is regularised just enough
-//!    to factor (`M_R + 1e-12 max_k (M_R)_kk I`) and the cycle flagged `residual`.
+//!    formed. With `lambda > 0`, `(M_A + lambda^2 I)^+` is the inverse, by Cholesky
+//!    factorisation. With `lambda = 0` it is the pseudoinverse of `M_A` (symmetric
+//!    eigen-decomposition) over its eigenvalues above `1e-12` of the largest (singular values
+//!    of the projected, weighted absolute Jacobian above `1e-6` of the largest; the rounding of
+//!    the Schur complement is about `1e-16` of the largest eigenvalue): the dropped directions
+//!    are absolute twists that no joint motion keeping the relative task can give, so the
+//!    absolute task is met as well as it can be (least squares) without disturbing the
+//!    relative one, and with bounded rates. (A direction `b` in the null space of `M_A` moves
+//!    no joint: `|Q J_A^T b|_A^2 = b^T M_A b`.) The projector is built from the *undamped*
+//!    `M_R` (as Chiaverini 1997 keeps it exact: a damped projector lets the second level leak
+//!    into the first, by `lambda^2 (M_R + lambda^2 I)^-1 C b`, which grows without bound as the
+//!    second level nears a conflict), so `J_R Q = 0` and level 2 never changes `J_R qd`. A
+//!    numerically singular `M_R` is regularised just enough to factor
+//!    (`M_R + 1e-12 max_k (M_R)_kk I`) and the cycle flagged `residual`.
 //!
 //!    Properties: with `lambda = 0` and both levels feasible, `qd` meets `J_R qd = x_R` and
 //!    `J_A qd = x_A`, and is the solution of least A-norm of the stacked system (the two
@@ -80,13 +85,16 @@
 //! - `sigma_min`: the smallest singular value of the two levels' weighted Jacobians,
 //!   `J_R W^1/2` (level 1) and the projected `J_A W^1/2 P` (level 2, `P` the orthogonal
 //!   projector onto the null space of `J_R W^1/2`); the stacked Jacobian is singular exactly
-//!   when one of them is. `condition`: the larger of the two levels' condition numbers.
-//!   Level 2's come from the eigenvalues of `M_A` (exact every cycle). Level 1's are exact
-//!   (Jacobi eigenvalues of `M_R`) with [`Diagnostics::Exact`]; with [`Diagnostics::Cheap`],
-//!   where one shifted factorisation proves its condition number below
-//!   [`CONDITION_WARNING`], they are the square roots of the extreme pivots of the Cholesky
-//!   factor of `M_R` (`sigma_min` an upper bound, the condition number a lower bound), else
-//!   exact. The joint rates and the reason flags are the same either way.
+//!   when one of them is. `condition`: the larger of the two levels' condition numbers. Both
+//!   are the square roots of the extreme eigenvalues of `M_R` and `M_A`: exact with
+//!   [`Diagnostics::Exact`] (`rst_resolve::eigen6::extreme_eigenvalues` for a 6 x 6 matrix,
+//!   cyclic Jacobi rotations for a larger `M_R`; for `M_A` without damping, its
+//!   eigen-decomposition). With [`Diagnostics::Cheap`], for a level where one shifted
+//!   factorisation (`M - s I`, `s` the largest-eigenvalue bound over
+//!   `CONDITION_WARNING^2`) proves its condition number below [`CONDITION_WARNING`], they
+//!   are the square roots of the extreme pivots of its `L D L^T` factorisation (`sigma_min`
+//!   an upper bound, `sigma_max` and the condition number lower bounds), else exact. The
+//!   joint rates and the reason flags are the same either way.
 //! - `manipulability`: `sqrt(det(S W S^T))` of the stacked weighted Jacobian
 //!   (`= sqrt(det M_R det M_A)`; with unit weights, Yoshikawa's measure of the stacked task).
 //! - `residual`: `|S qd - x|` over the stacked rows (relative, then absolute), after the rate
@@ -100,8 +108,9 @@
 //! # Allocation
 //!
 //! [`CooperativeJoint::new`] sizes every buffer; a step then allocates nothing (hand-written
-//! loops instead of nalgebra's dynamic products, an in-place Cholesky factorisation and Jacobi
-//! iteration, nalgebra's fixed-size symmetric eigen-decomposition for the 6 x 6 `M_A`). The
+//! loops instead of nalgebra's dynamic products, which allocate; an in-place Cholesky
+//! factorisation and Jacobi iteration for `M_R`; fixed-size 6 x 6 algebra for `M_A`:
+//! `rst_resolve`'s `Chol6` and `eigen6`, nalgebra's `SymmetricEigen`). The
 //! relative Jacobians cost `O(N (N - 1) n)`, `M_R` and `C` `O(N^2 n)`, the factorisation
 //! `O(N^3)`: dense dynamic storage serves every size up to [`MAX_ARMS`] arms.
 //!
@@ -117,10 +126,12 @@ use crate::space::CooperativeSpace;
 use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, Matrix6, Matrix6xX, SymmetricEigen, Vector6};
 use rst_core::{
     CommandSource, CoordinatedInputs, CoordinatedJointOutputs, Diagnostics, JointCoordinator,
-    Module, ModuleError, Reasons, TaskCommand, Tick, Twist,
+    Module, ModuleError, Reasons, TaskCommand, TaskMask, Tick, Twist,
 };
 use rst_kinematics::pose_error;
+use rst_resolve::eigen6::extreme_eigenvalues;
 use rst_resolve::shared::{non_finite_command, scale_to_rate_limits, MAX_TWIST};
+use rst_resolve::solver::Chol6;
 use serde::{Deserialize, Serialize};
 
 /// The most arms a [`CooperativeJoint`] coordinates (the per-cycle list of their Jacobians
@@ -192,47 +203,59 @@ impl JointParams {
     }
 }
 
-/// `L L^T = src + shift I` (lower triangle of `src` read) into the lower triangle of `l`;
-/// false unless every pivot is positive and finite.
-fn cholesky(src: &DMatrix<f64>, shift: f64, l: &mut DMatrix<f64>) -> bool {
+/// The dot product of two slices of one length, in index order.
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// `y += a x` over two slices of one length.
+fn axpy(a: f64, x: &[f64], y: &mut [f64]) {
+    for (y, x) in y.iter_mut().zip(x) {
+        *y += a * x;
+    }
+}
+
+/// The Cholesky factorisation `L L^T = src + shift I` of the symmetric `src` (its lower
+/// triangle read), by rows; its transpose `U = L^T` goes to the upper triangle of `u`, so that
+/// every inner product runs down contiguous columns. False unless every pivot is positive and
+/// finite.
+fn cholesky(src: &DMatrix<f64>, shift: f64, u: &mut DMatrix<f64>) -> bool {
     let m = src.nrows();
-    for j in 0..m {
-        let mut d = src[(j, j)] + shift;
-        for k in 0..j {
-            d -= l[(j, k)] * l[(j, k)];
-        }
-        if !(d > 0.0 && d.is_finite()) {
-            return false;
-        }
-        let ljj = d.sqrt();
-        l[(j, j)] = ljj;
-        for i in (j + 1)..m {
-            let mut s = src[(i, j)];
-            for k in 0..j {
-                s -= l[(i, k)] * l[(j, k)];
+    let a = src.as_slice();
+    let u = u.as_mut_slice();
+    for i in 0..m {
+        let ci = i * m;
+        for j in 0..=i {
+            let cj = j * m;
+            // L_ij = (A_ij - sum_{k<j} L_ik L_jk) / L_jj, with L_ik = U_ki (column i of U)
+            let s = a[cj + i] - dot(&u[ci..ci + j], &u[cj..cj + j]);
+            if i == j {
+                let d = s + shift;
+                if !(d > 0.0 && d.is_finite()) {
+                    return false;
+                }
+                u[ci + i] = d.sqrt();
+            } else {
+                u[ci + j] = s / u[cj + j];
             }
-            l[(i, j)] = s / ljj;
         }
     }
     true
 }
 
-/// Solve `L L^T x = b` in place, `l` from [`cholesky`].
-fn cholesky_solve(l: &DMatrix<f64>, b: &mut [f64]) {
-    let m = l.nrows();
+/// Solve `L L^T x = b` in place, `L^T` in the upper triangle of `u` (from [`cholesky`]).
+fn cholesky_solve(u: &DMatrix<f64>, b: &mut [f64]) {
+    let m = u.nrows();
+    let u = u.as_slice();
     for i in 0..m {
-        let mut s = b[i];
-        for k in 0..i {
-            s -= l[(i, k)] * b[k];
-        }
-        b[i] = s / l[(i, i)];
+        let ci = i * m;
+        b[i] = (b[i] - dot(&u[ci..ci + i], &b[..i])) / u[ci + i];
     }
     for i in (0..m).rev() {
-        let mut s = b[i];
-        for k in (i + 1)..m {
-            s -= l[(k, i)] * b[k];
-        }
-        b[i] = s / l[(i, i)];
+        let ci = i * m;
+        b[i] /= u[ci + i];
+        let (head, tail) = b.split_at_mut(i);
+        axpy(-tail[0], &u[ci..ci + i], head);
     }
 }
 
@@ -294,21 +317,29 @@ fn jacobi_extremes(a: &mut DMatrix<f64>) -> (f64, f64) {
     (lo, hi)
 }
 
-/// An upper bound of the largest eigenvalue of the symmetric `a`: the smaller of the largest
-/// Gershgorin row sum and the Frobenius norm.
-fn eigen_upper_bound(a: &DMatrix<f64>) -> f64 {
-    let m = a.nrows();
+/// An upper bound of the largest eigenvalue of the symmetric `m x m` matrix of entries
+/// `at(r, c)`: the smaller of the largest Gershgorin row sum and the Frobenius norm.
+fn eigen_upper_bound(m: usize, at: impl Fn(usize, usize) -> f64) -> f64 {
     let mut row_max = 0.0f64;
     let mut frob = 0.0;
     for r in 0..m {
         let mut row = 0.0;
         for c in 0..m {
-            row += a[(r, c)].abs();
-            frob += a[(r, c)] * a[(r, c)];
+            let v = at(r, c);
+            row += v.abs();
+            frob += v * v;
         }
         row_max = row_max.max(row);
     }
     row_max.min(frob.sqrt())
+}
+
+/// The shift `s` of the cheap proof for an eigenvalue bound `u`: a matrix `M` with
+/// `M - s I` positive definite has its condition number below [`CONDITION_WARNING`] (with a
+/// relative and an absolute margin for the rounding of the factorisation, as the resolvers'
+/// solver takes them).
+fn proof_shift(u: f64) -> f64 {
+    u / (CONDITION_WARNING * CONDITION_WARNING) * (1.0 + 1e-8) + 1e-12 * u
 }
 
 /// `(sigma_min, sigma_max, condition)` of singular values `sqrt(lo)`, `sqrt(hi)`.
@@ -348,9 +379,9 @@ struct Stacked {
     inv_w: Vec<f64>,
     /// `M_R`, `m x m` (both triangles).
     m_rel: DMatrix<f64>,
-    /// Cholesky factor of `M_R` (regularised if need be), lower triangle.
+    /// Cholesky factor of `M_R` (regularised if need be), `L^T` in the upper triangle.
     l_exact: DMatrix<f64>,
-    /// Cholesky factor of `M_R + lambda^2 I`, lower triangle.
+    /// Cholesky factor of `M_R + lambda^2 I`, `L^T` in the upper triangle.
     l_damped: DMatrix<f64>,
     /// Scratch `m x m`: the Jacobi iteration, the shifted factorisation of the cheap proof.
     scratch: DMatrix<f64>,
@@ -358,7 +389,7 @@ struct Stacked {
     c: DMatrix<f64>,
     /// `Z = M_R^-1 C`, `m x 6`.
     z: DMatrix<f64>,
-    /// Level 1's `(M_R + lambda^2 I)^-1 x_R`, then `Z b`, `m`.
+    /// Level 1's `(M_R + lambda^2 I)^-1 x_R`, then `Z b`, then the relative residual, `m`.
     a: DVector<f64>,
 }
 
@@ -380,40 +411,43 @@ impl Stacked {
         }
     }
 
-    /// Solve the stacked task into `qd` (see the module doc, step 4). `exact`: level 1's
-    /// singular values exact whatever the cheap proof says.
+    /// Solve the stacked task into `qd` (see the module doc, step 4). `exact`: both levels'
+    /// singular values exact whatever the cheap proofs say.
     fn solve(&mut self, lambda: f64, exact: bool, qd: &mut DVector<f64>) -> Solved {
         let m = self.j_rel.nrows();
         let n = self.j_rel.ncols();
-        // M_R, C and D = J_A W J_A^T, lower triangles, one pass over the joints
+        // M_R (lower triangle), C and D = J_A W J_A^T (lower triangle), one pass over the
+        // joints (column-major storage: every update runs down a column)
         self.m_rel.fill(0.0);
         self.c.fill(0.0);
         let mut d = Matrix6::<f64>::zeros();
-        for k in 0..n {
-            let w = self.inv_w[k];
-            let ja = Vector6::from_fn(|t, _| self.j_abs[(t, k)]);
-            for r in 0..m {
-                let wr = w * self.j_rel[(r, k)];
-                if wr == 0.0 {
-                    continue;
-                }
-                for s in 0..=r {
-                    self.m_rel[(r, s)] += wr * self.j_rel[(s, k)];
+        {
+            let j_rel = self.j_rel.as_slice();
+            let j_abs = self.j_abs.as_slice();
+            let m_rel = self.m_rel.as_mut_slice();
+            let c = self.c.as_mut_slice();
+            for k in 0..n {
+                let w = self.inv_w[k];
+                let jr = &j_rel[k * m..(k + 1) * m];
+                let ja = &j_abs[k * 6..k * 6 + 6];
+                for col in 0..m {
+                    let wc = w * jr[col];
+                    if wc != 0.0 {
+                        axpy(wc, &jr[col..], &mut m_rel[col * m + col..(col + 1) * m]);
+                    }
                 }
                 for t in 0..6 {
-                    self.c[(r, t)] += wr * ja[t];
-                }
-            }
-            for t in 0..6 {
-                let wt = w * ja[t];
-                for u in 0..=t {
-                    d[(t, u)] += wt * ja[u];
+                    let wt = w * ja[t];
+                    axpy(wt, jr, &mut c[t * m..(t + 1) * m]);
+                    for u in 0..=t {
+                        d[(t, u)] += wt * ja[u];
+                    }
                 }
             }
         }
         for r in 0..m {
-            for s in 0..r {
-                self.m_rel[(s, r)] = self.m_rel[(r, s)];
+            for col in 0..r {
+                self.m_rel[(col, r)] = self.m_rel[(r, col)];
             }
         }
 
@@ -443,30 +477,24 @@ impl Stacked {
             &self.l_exact
         };
         cholesky_solve(level1, self.a.as_mut_slice());
+        let j_rel = self.j_rel.as_slice();
+        let j_abs = self.j_abs.as_slice();
         for k in 0..n {
-            let mut s = 0.0;
-            for r in 0..m {
-                s += self.j_rel[(r, k)] * self.a[r];
-            }
-            qd[k] = self.inv_w[k] * s;
+            qd[k] = self.inv_w[k] * dot(&j_rel[k * m..(k + 1) * m], self.a.as_slice());
         }
 
         // Z = M_R^-1 C, M_A = D - C^T Z
         self.z.copy_from(&self.c);
+        let z = self.z.as_mut_slice();
         for t in 0..6 {
-            cholesky_solve(
-                &self.l_exact,
-                &mut self.z.as_mut_slice()[t * m..(t + 1) * m],
-            );
+            cholesky_solve(&self.l_exact, &mut z[t * m..(t + 1) * m]);
         }
+        let z = self.z.as_slice();
+        let c = self.c.as_slice();
         let mut m_abs = Matrix6::<f64>::zeros();
         for t in 0..6 {
             for u in 0..=t {
-                let mut s = 0.0;
-                for r in 0..m {
-                    s += self.c[(r, t)] * self.z[(r, u)];
-                }
-                let v = d[(t, u)] - s;
+                let v = d[(t, u)] - dot(&c[t * m..(t + 1) * m], &z[u * m..(u + 1) * m]);
                 m_abs[(t, u)] = v;
                 m_abs[(u, t)] = v;
             }
@@ -475,38 +503,48 @@ impl Stacked {
         // level 2: b = (M_A + lambda^2 I)^+ (x_A - J_A qd_1) over the kept eigenvalues
         let mut residual = self.x_abs;
         for k in 0..n {
-            for t in 0..6 {
-                residual[t] -= self.j_abs[(t, k)] * qd[k];
-            }
+            axpy(-qd[k], &j_abs[k * 6..k * 6 + 6], residual.as_mut_slice());
         }
-        let eig = SymmetricEigen::new(m_abs);
-        let l_max = eig.eigenvalues.max().max(0.0);
-        let l_min = eig.eigenvalues.min();
-        let keep = EIGEN_RTOL * l_max;
-        let mut b = Vector6::<f64>::zeros();
-        for k in 0..6 {
-            let l = eig.eigenvalues[k];
-            if l > keep && l > 0.0 {
-                let v = eig.eigenvectors.column(k);
-                b += v * (v.dot(&residual) / (l + lambda * lambda));
+        // with damping, (M_A + lambda^2 I)^-1 by Cholesky; without (or should that fail), the
+        // pseudoinverse over the eigenvalues kept
+        let mut b = residual;
+        let lambda2 = lambda * lambda;
+        let damped2 = lambda > 0.0 && {
+            let mut shifted = m_abs;
+            for t in 0..6 {
+                shifted[(t, t)] += lambda2;
             }
+            Chol6::factor_solve(&shifted, &mut b).is_some()
+        };
+        let mut level2 = None;
+        if !damped2 {
+            let eig = SymmetricEigen::new(m_abs);
+            let l_max = eig.eigenvalues.max().max(0.0);
+            let keep = if lambda > 0.0 {
+                0.0
+            } else {
+                EIGEN_RTOL * l_max
+            };
+            b = Vector6::zeros();
+            let mut det = 1.0;
+            for k in 0..6 {
+                let l = eig.eigenvalues[k];
+                det *= l.max(0.0);
+                if l > keep && l > 0.0 {
+                    let v = eig.eigenvectors.column(k);
+                    b += v * (v.dot(&residual) / (l + lambda2));
+                }
+            }
+            level2 = Some((eig.eigenvalues.min(), l_max, det));
         }
         // qd += W (J_A^T b - J_R^T Z b)
-        for r in 0..m {
-            let mut s = 0.0;
-            for t in 0..6 {
-                s += self.z[(r, t)] * b[t];
-            }
-            self.a[r] = s;
+        self.a.fill(0.0);
+        for t in 0..6 {
+            axpy(b[t], &z[t * m..(t + 1) * m], self.a.as_mut_slice());
         }
         for k in 0..n {
-            let mut s = 0.0;
-            for t in 0..6 {
-                s += self.j_abs[(t, k)] * b[t];
-            }
-            for r in 0..m {
-                s -= self.j_rel[(r, k)] * self.a[r];
-            }
+            let s = dot(&j_abs[k * 6..k * 6 + 6], b.as_slice())
+                - dot(&j_rel[k * m..(k + 1) * m], self.a.as_slice());
             qd[k] += self.inv_w[k] * s;
         }
         if qd.iter().any(|v| !v.is_finite()) {
@@ -514,9 +552,34 @@ impl Stacked {
             regularised = true;
         }
 
-        // diagnostics: level 2 exact from its eigenvalues; level 1 exact, or the pivot
-        // estimates where the shifted factorisation proves its condition below the warning
-        let (s2_min, _, cond2) = singular(l_min, l_max);
+        // diagnostics: each level's extreme eigenvalues exact, or (cheap) the pivot estimates
+        // where a shifted factorisation proves its condition number below the warning
+        let (lo2, hi2, det_abs) = match level2 {
+            Some(known) => known,
+            None => {
+                let cheap = if exact {
+                    None
+                } else {
+                    let mut shifted = m_abs;
+                    let shift = proof_shift(eigen_upper_bound(6, |r, c| m_abs[(r, c)]));
+                    for t in 0..6 {
+                        shifted[(t, t)] -= shift;
+                    }
+                    Chol6::new(&shifted).and_then(|_| Chol6::new(&m_abs))
+                };
+                match cheap {
+                    Some(c) => {
+                        let (lo, hi) = c.pivot_range(TaskMask::FULL);
+                        (lo, hi, c.sqrt_det() * c.sqrt_det())
+                    }
+                    None => {
+                        let e = extreme_eigenvalues(&m_abs, [true; 6]);
+                        (e.min, e.max, e.det)
+                    }
+                }
+            }
+        };
+        let (s2_min, _, cond2) = singular(lo2, hi2);
         let mut pivots = (f64::INFINITY, 0.0f64);
         let mut det_rel_sqrt = 1.0;
         for j in 0..m {
@@ -524,18 +587,15 @@ impl Stacked {
             det_rel_sqrt *= p;
             pivots = (pivots.0.min(p * p), pivots.1.max(p * p));
         }
-        let mut det_abs = 1.0;
-        for l in eig.eigenvalues.iter() {
-            det_abs *= l.max(0.0);
-        }
         let proved = !exact && {
-            let u = eigen_upper_bound(&self.m_rel);
-            let w2 = CONDITION_WARNING * CONDITION_WARNING;
-            let shift = u / w2 * (1.0 + 1e-8) + 1e-12 * u;
+            let shift = proof_shift(eigen_upper_bound(m, |r, c| self.m_rel[(r, c)]));
             cholesky(&self.m_rel, -shift, &mut self.scratch)
         };
         let (lo1, hi1) = if proved {
             pivots
+        } else if m == 6 {
+            let e = extreme_eigenvalues(&Matrix6::from_fn(|r, c| self.m_rel[(r, c)]), [true; 6]);
+            (e.min, e.max)
         } else {
             self.scratch.copy_from(&self.m_rel);
             jacobi_extremes(&mut self.scratch)
@@ -544,30 +604,26 @@ impl Stacked {
         Solved {
             sigma_min: s1_min.min(s2_min),
             condition: cond1.max(cond2),
-            manipulability: det_rel_sqrt * det_abs.sqrt(),
+            manipulability: det_rel_sqrt * det_abs.max(0.0).sqrt(),
             regularised,
         }
     }
 
-    /// `|S qd - x|` over the stacked rows.
-    fn residual(&self, qd: &DVector<f64>) -> f64 {
+    /// `|S qd - x|` over the stacked rows (overwrites the buffer `a`).
+    fn residual(&mut self, qd: &DVector<f64>) -> f64 {
         let (m, n) = self.j_rel.shape();
-        let mut sum = 0.0;
-        for r in 0..m {
-            let mut s = -self.x_rel[r];
-            for k in 0..n {
-                s += self.j_rel[(r, k)] * qd[k];
-            }
-            sum += s * s;
+        let j_rel = self.j_rel.as_slice();
+        let j_abs = self.j_abs.as_slice();
+        let rel = self.a.as_mut_slice();
+        for (r, x) in rel.iter_mut().zip(self.x_rel.iter()) {
+            *r = -x;
         }
-        for t in 0..6 {
-            let mut s = -self.x_abs[t];
-            for k in 0..n {
-                s += self.j_abs[(t, k)] * qd[k];
-            }
-            sum += s * s;
+        let mut abs = -self.x_abs;
+        for k in 0..n {
+            axpy(qd[k], &j_rel[k * m..(k + 1) * m], rel);
+            axpy(qd[k], &j_abs[k * 6..k * 6 + 6], abs.as_mut_slice());
         }
-        sum.sqrt()
+        (dot(rel, rel) + abs.norm_squared()).sqrt()
     }
 
     /// `|x|` over the stacked rows.
@@ -953,8 +1009,8 @@ mod tests {
             let a = spd(m, m as u64);
             let mut l = DMatrix::zeros(m, m);
             assert!(cholesky(&a, 0.0, &mut l));
-            let lower = l.lower_triangle();
-            assert_relative_eq!(&lower * lower.transpose(), a, epsilon = 1e-12);
+            let upper = l.upper_triangle();
+            assert_relative_eq!(upper.transpose() * &upper, a, epsilon = 1e-12);
             let x = DVector::from_fn(m, |i, _| i as f64 - 1.5);
             let mut b = &a * &x;
             cholesky_solve(&l, b.as_mut_slice());

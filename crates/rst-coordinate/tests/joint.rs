@@ -662,8 +662,11 @@ fn diagnostics_are_exact_on_request_and_never_change_the_rates() {
     );
     // the cheap level-1 estimates bound the exact ones
     let c = &a.joints[1].diagnostics;
+    assert!(condition < CONDITION_WARNING, "the cheap path applies here");
+    assert_ne!(c.sigma_min, d.sigma_min, "the cheap path ran");
     assert!(c.sigma_min >= d.sigma_min * (1.0 - 1e-12));
     assert!(c.condition <= d.condition * (1.0 + 1e-12));
+    assert!((c.manipulability - d.manipulability).abs() < 1e-9 * d.manipulability);
 }
 
 /// A non-finite object twist gives every arm zero rates, flagged, and its share the object's

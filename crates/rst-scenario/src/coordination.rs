@@ -55,6 +55,24 @@ pub struct CooperativeFile {
     /// Size of the object as drawn in the 3D view \[m\] (default 0.1 m each way).
     #[serde(default)]
     pub size_m: Option<(f64, f64, f64)>,
+    /// How the arms are resolved: `PerArm` (default; the coordinator gives each arm a POR
+    /// twist, its own `resolver` resolves it) or `Joint(damping: ..., weights: ...)` (the
+    /// stacked task of all arms over all their joints, the grasps first; the arms have no
+    /// `resolver`).
+    #[serde(default)]
+    pub form: CooperativeForm,
+}
+
+/// How the arms of a cooperative coordination are resolved.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[cfg_attr(feature = "arbitrary", derive(arbitrary::Arbitrary))]
+pub enum CooperativeForm {
+    /// Each arm by its own resolver, from the twist the coordinator gives it.
+    #[default]
+    PerArm,
+    /// All arms together over all their joints: the relative (grasp) task first, the object's
+    /// task in its null space, in the weighted norm of `weights` (per arm, per joint).
+    Joint(rst_coordinate::JointParams),
 }
 
 /// Grasp correction gains \[1/s\].
@@ -100,6 +118,8 @@ pub struct Cooperation {
     pub params: rst_coordinate::Params,
     /// Drawn size \[m\].
     pub size_m: (f64, f64, f64),
+    /// Per arm or joint.
+    pub form: CooperativeForm,
 }
 
 /// Default drawn size of the object \[m\].
@@ -341,10 +361,70 @@ pub(crate) fn check(
         command: file.command.clone(),
         params,
         size_m: size,
+        form: file.form.clone(),
     };
     // build the coordinator once, so that command errors surface at load time
-    build(&coop, arms, dir).map_err(|e| build_error("coordination.command", e))?;
+    match &coop.form {
+        CooperativeForm::PerArm => {
+            build(&coop, arms, dir).map_err(|e| build_error("coordination.command", e))?;
+        }
+        CooperativeForm::Joint(_) => {
+            build_joint(&coop, arms, dir).map_err(|e| match e {
+                BuildError::Module(rst_core::ModuleError::InvalidParam { field, reason })
+                    if field.starts_with("damping") || field.starts_with("weights") =>
+                {
+                    at(format!("coordination.form.{field}"), reason)
+                }
+                e => build_error("coordination.command", e),
+            })?;
+        }
+    }
     Ok(coop)
+}
+
+/// The coordinated arms of `coop` as the coordinators take them.
+fn held_arms(coop: &Cooperation, arms: &[ArmSetup]) -> Vec<CoordinatedArm> {
+    coop.arms
+        .iter()
+        .zip(&coop.grasps)
+        .map(|(&i, g)| CoordinatedArm {
+            id: arms[i].arm.id.clone(),
+            dof: arms[i].arm.model.dof(),
+            world_from_base: arms[i].arm.world_from_base,
+            object_from_grasp: *g,
+        })
+        .collect()
+}
+
+/// Build the joint form's coordinator of `coop` (whatever its `form` says) over `arms`;
+/// `dir` resolves data paths.
+pub fn build_joint(
+    coop: &Cooperation,
+    arms: &[ArmSetup],
+    dir: &Path,
+) -> Result<rst_coordinate::CooperativeJoint, BuildError> {
+    let joint = match &coop.form {
+        CooperativeForm::Joint(p) => p.clone(),
+        CooperativeForm::PerArm => rst_coordinate::JointParams::default(),
+    };
+    let source = modules::build_command_for(
+        &coop.command,
+        &CommandTarget::object(coop.world_from_object),
+        dir,
+    )?;
+    let limits = coop
+        .arms
+        .iter()
+        .map(|&i| rst_resolve::shared::rate_limits(arms[i].arm.model.joints()))
+        .collect();
+    rst_coordinate::CooperativeJoint::new(
+        held_arms(coop, arms),
+        limits,
+        source,
+        &coop.params,
+        &joint,
+    )
+    .map_err(BuildError::Module)
 }
 
 /// Build the coordinator of `coop` over `arms` (the scenario's, all of them); `dir` resolves
@@ -359,16 +439,6 @@ pub fn build(
         &CommandTarget::object(coop.world_from_object),
         dir,
     )?;
-    let held = coop
-        .arms
-        .iter()
-        .zip(&coop.grasps)
-        .map(|(&i, g)| CoordinatedArm {
-            id: arms[i].arm.id.clone(),
-            dof: arms[i].arm.model.dof(),
-            world_from_base: arms[i].arm.world_from_base,
-            object_from_grasp: *g,
-        })
-        .collect();
-    rst_coordinate::Cooperative::new(held, source, &coop.params).map_err(BuildError::Module)
+    rst_coordinate::Cooperative::new(held_arms(coop, arms), source, &coop.params)
+        .map_err(BuildError::Module)
 }

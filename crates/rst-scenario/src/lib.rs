@@ -128,8 +128,10 @@ pub struct ArmFile {
     /// Command source; none for an arm a `coordination` commands.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub command: Option<CommandConfig>,
-    /// Redundancy resolution.
-    pub resolver: ResolverConfig,
+    /// Redundancy resolution; none for an arm the joint form of a cooperative coordination
+    /// resolves.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub resolver: Option<ResolverConfig>,
     /// The arm itself (default: the simulated arm with the model's motor and sensor defaults).
     #[serde(default)]
     pub plant: PlantConfig,
@@ -191,8 +193,8 @@ pub struct ArmSetup {
     pub q0: JointVec,
     /// Command source configuration (file form); none for an arm a coordination commands.
     pub command: Option<CommandConfig>,
-    /// Resolver configuration.
-    pub resolver: ResolverConfig,
+    /// Resolver configuration; none for an arm the joint form of a coordination resolves.
+    pub resolver: Option<ResolverConfig>,
     /// Plant configuration.
     pub plant: PlantConfig,
 }
@@ -378,6 +380,11 @@ impl Scenario {
                 None => file.arms.iter().map(|a| a.id.as_str()).collect(),
             },
         };
+        // ... and with the joint form, no resolver of their own either
+        let joint_form = matches!(
+            &file.coordination,
+            CoordinationFile::Cooperative(c) if matches!(c.form, coordination::CooperativeForm::Joint(_))
+        );
         let mut arms = Vec::with_capacity(file.arms.len());
         for (i, a) in file.arms.iter().enumerate() {
             let f = |name: &str| format!("arms[{i}].{name}");
@@ -427,6 +434,29 @@ impl Scenario {
                         format!(
                             "arm `{}` has no `command` (missing field `command`), and no \
                              coordination commands it",
+                            a.id
+                        ),
+                    ))
+                }
+                _ => {}
+            }
+            let resolved_jointly = joint_form && coordinated.contains(&a.id.as_str());
+            match (resolved_jointly, &a.resolver) {
+                (true, Some(_)) => {
+                    return Err(at(
+                        &f("resolver"),
+                        format!(
+                            "arm `{}` is resolved with the other arms by the joint form of the \
+                             `coordination` (`form: Joint(...)`): remove this `resolver`",
+                            a.id
+                        ),
+                    ))
+                }
+                (false, None) => {
+                    return Err(at(
+                        &format!("arms[{i}]"),
+                        format!(
+                            "arm `{}` has no `resolver` (missing field `resolver`)",
                             a.id
                         ),
                     ))

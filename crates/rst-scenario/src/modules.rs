@@ -576,7 +576,14 @@ impl ResolverConfig {
 
 /// Build the resolver of an arm.
 pub fn build_resolver(setup: &ArmSetup) -> Result<Box<dyn Resolver>, BuildError> {
-    setup.resolver.build(&setup.arm.model)
+    let resolver = setup.resolver.as_ref().ok_or_else(|| BuildError::Field {
+        field: String::new(),
+        message: format!(
+            "arm `{}` has no `resolver`: the joint form of its coordination resolves it",
+            setup.arm.id
+        ),
+    })?;
+    resolver.build(&setup.arm.model)
 }
 
 // ---------------------------------------------------------------- plants
@@ -696,7 +703,9 @@ pub(crate) fn check_arm(setup: &ArmSetup, dir: &Path) -> Result<(), (&'static st
     if setup.command.is_some() {
         build_command(setup, dir).map_err(|e| ("command", e))?;
     }
-    build_resolver(setup).map_err(|e| ("resolver", e))?;
+    if setup.resolver.is_some() {
+        build_resolver(setup).map_err(|e| ("resolver", e))?;
+    }
     build_plant(setup, 0, 0).map_err(|e| ("plant", e))?;
     Ok(())
 }

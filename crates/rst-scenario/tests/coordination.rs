@@ -171,7 +171,7 @@ fn grasps_of_the_wrong_count_or_not_held_at_the_start_are_refused_at_the_grasps(
 #[test]
 fn a_gain_too_high_for_the_rate_and_a_bad_bound_are_refused_at_their_fields() {
     let text = cooperative(&[(
-        "gains: (position_per_s: 2.0",
+        "gains: (position_per_s: 3.0",
         "gains: (position_per_s: 20.0",
     )]);
     let e = error(&text);
@@ -210,4 +210,26 @@ fn an_unknown_coordination_field_names_its_path() {
         e.contains(&format!("edited.ron:{}:", line_of(&text, "sise_m"))),
         "{e}"
     );
+}
+
+#[test]
+fn the_joint_form_refuses_a_resolver_of_a_coordinated_arm_and_bad_weights() {
+    let joint = std::fs::read_to_string(root().join("scenarios/dual_arm_cooperative_joint.ron"))
+        .expect("the bundled joint-form scenario");
+    load(&joint).expect("the joint form loads");
+    let text = joint.replacen(
+        "            plant: Simulated(),",
+        "            resolver: Whitney(),\n            plant: Simulated(),",
+        1,
+    );
+    let e = error(&text);
+    assert_at(&e, &text, "resolver: Whitney()", "arms[0].resolver");
+    assert!(e.contains("joint form"), "{e}");
+
+    let text = joint.replace(
+        "form: Joint(damping: 0.001)",
+        "form: Joint(damping: 0.001, weights: [[1, 1, 1, 1, 1, 1, 1], [1, 1, 1, -1, 1, 1, 1]])",
+    );
+    let e = error(&text);
+    assert_at(&e, &text, "form: Joint", "coordination.form.weights[1][3]");
 }

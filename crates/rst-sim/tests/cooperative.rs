@@ -45,9 +45,9 @@ fn with_plant(name: &str, plant: &str) -> String {
 /// (position m, attitude rad): the open-loop Run 5's largest inter-arm error (its PORs
 /// coincide at the start, so that is its relative grasp error) and the cooperative run's
 /// largest relative grasp error, on `plant`; and the cooperative run's summary.
-fn open_and_closed(plant: &str) -> ((f64, f64), (f64, f64), RunSummary) {
+fn open_and_closed(closed: &str, plant: &str) -> ((f64, f64), (f64, f64), RunSummary) {
     let open = summary_of(&with_plant("dual_arm.ron", plant));
-    let closed = summary_of(&with_plant("dual_arm_cooperative.ron", plant));
+    let closed = summary_of(&with_plant(closed, plant));
     let o = open.coordination.as_ref().unwrap();
     let g = closed
         .coordination
@@ -81,12 +81,18 @@ fn assert_object_arrived(s: &RunSummary) {
 /// ideal plant has an attitude error of this order, 1e-8 rad).
 const ROUNDING_RAD: f64 = 1e-7;
 
+/// The cooperative scenarios: the per-arm form and the joint form.
+const COOPERATIVE: [&str; 2] = ["dual_arm_cooperative.ron", "dual_arm_cooperative_joint.ron"];
+
 #[test]
 fn on_the_ideal_and_the_lag_only_plant_the_closed_loop_is_ten_times_tighter() {
-    for plant in [IDEAL, LAG_ONLY] {
-        let (open, closed, summary) = open_and_closed(plant);
+    for (plant, name) in [IDEAL, LAG_ONLY]
+        .into_iter()
+        .flat_map(|p| COOPERATIVE.map(|c| (p, c)))
+    {
+        let (open, closed, summary) = open_and_closed(name, plant);
         eprintln!(
-            "{plant}: open loop {:.3e} m {:.3e} rad, closed loop {:.3e} m {:.3e} rad",
+            "{name}, {plant}: open loop {:.3e} m {:.3e} rad, closed loop {:.3e} m {:.3e} rad",
             open.0, open.1, closed.0, closed.1
         );
         assert!(

@@ -68,9 +68,11 @@ pub struct Panel {
     pub decades: f64,
     /// The lines.
     pub lines: Vec<Line>,
+    /// Vertical reference lines at these x values (grey, dotted).
+    pub vlines: Vec<f64>,
 }
 
-/// A figure: a title and panels side by side.
+/// A figure: a title, panels side by side and one legend below them for all.
 #[derive(Clone, Debug)]
 pub struct Figure {
     /// File stem: written as `<stem>.svg`.
@@ -81,6 +83,10 @@ pub struct Figure {
     pub size: (u32, u32),
     /// The panels, left to right.
     pub panels: Vec<Panel>,
+    /// The legend's entries (label, colour, dash), in rows of `legend_cols`.
+    pub legend: Vec<Line>,
+    /// Entries per legend row.
+    pub legend_cols: usize,
 }
 
 const FONT: &str = "sans-serif";
@@ -131,7 +137,7 @@ fn y_range(p: &Panel) -> (f64, f64, f64) {
         let lo_pos = ys()
             .filter(|y| y.is_finite() && *y > 0.0)
             .fold(f64::INFINITY, f64::min);
-        if !(hi > 0.0) {
+        if hi.is_nan() || hi <= 0.0 {
             return (-1.0, 1.0, 0.1);
         }
         let top = hi.log10().ceil();
@@ -147,7 +153,7 @@ fn y_range(p: &Panel) -> (f64, f64, f64) {
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| {
                 (a.min(y), b.max(y))
             });
-        if !(lo <= hi) {
+        if lo.is_nan() || hi.is_nan() || lo > hi {
             return (0.0, 1.0, 0.0);
         }
         let pad = 0.05 * (hi - lo).max(1e-12);
@@ -213,52 +219,75 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> D
         mesh.y_labels((y1 - y0).round() as usize + 1);
     }
     mesh.draw()?;
+    for &x in &p.vlines {
+        chart.draw_series(DashedLineSeries::new(
+            vec![(x, y0), (x, y1)],
+            3,
+            4,
+            RGBColor(110, 110, 110).stroke_width(2),
+        ))?;
+    }
     for l in &p.lines {
         let pts: Vec<(f64, f64)> = l.points.iter().map(|&(x, y)| (x, map(y))).collect();
         let style = l.color.stroke_width(2);
-        let anno = if l.dashed {
-            chart.draw_series(DashedLineSeries::new(pts.clone(), 7, 5, style))?
+        if l.dashed {
+            chart.draw_series(DashedLineSeries::new(pts.clone(), 7, 5, style))?;
         } else {
-            chart.draw_series(LineSeries::new(pts.clone(), style))?
-        };
-        if !l.label.is_empty() {
-            let (color, dashed) = (l.color, l.dashed);
-            anno.label(l.label.clone()).legend(move |at| {
-                // a dashed glyph is two dashes; a solid one draws its line twice
-                let (first, second) = if dashed {
-                    (vec![(0, 0), (8, 0)], vec![(14, 0), (22, 0)])
-                } else {
-                    (vec![(0, 0), (22, 0)], vec![(0, 0), (22, 0)])
-                };
-                EmptyElement::at(at)
-                    + PathElement::new(first, color.stroke_width(2))
-                    + PathElement::new(second, color.stroke_width(2))
-            });
+            chart.draw_series(LineSeries::new(pts.clone(), style))?;
         }
         if l.dots {
             let color = l.color;
             chart.draw_series(pts.iter().map(move |&q| Circle::new(q, 4, color.filled())))?;
         }
     }
-    if p.lines.iter().any(|l| !l.label.is_empty()) {
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(RGBColor(150, 150, 150))
-            .label_font(font(13.0))
-            .legend_area_size(28)
-            .draw()?;
+    Ok(())
+}
+
+/// Height of one legend row.
+const LEGEND_ROW: u32 = 26;
+
+/// A legend glyph (a short line, dashed or solid) at `(x, y)` and its label.
+fn draw_entry<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    l: &Line,
+    (x, y): (i32, i32),
+) -> DrawResult<(), DB> {
+    let style = l.color.stroke_width(2);
+    if l.dashed {
+        for (a, b) in [(0, 9), (15, 24), (30, 36)] {
+            area.draw(&PathElement::new(vec![(x + a, y), (x + b, y)], style))?;
+        }
+    } else {
+        area.draw(&PathElement::new(vec![(x, y), (x + 36, y)], style))?;
     }
+    if l.dots {
+        area.draw(&Circle::new((x + 18, y), 4, l.color.filled()))?;
+    }
+    area.draw(&Text::new(l.label.clone(), (x + 46, y - 8), font(15.0)))?;
     Ok(())
 }
 
 fn draw_figure<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, f: &Figure) -> DrawResult<(), DB> {
     root.fill(&WHITE)?;
     let body = root.titled(&f.title, font(22.0))?;
-    let cells = body.split_evenly((1, f.panels.len().max(1)));
+    let cols = f.legend_cols.max(1);
+    let rows = f.legend.len().div_ceil(cols) as u32;
+    let (_, h) = body.dim_in_pixel();
+    let legend_h = if rows == 0 { 0 } else { rows * LEGEND_ROW + 16 };
+    let (charts, legend) = body.split_vertically(h.saturating_sub(legend_h));
+    let cells = charts.split_evenly((1, f.panels.len().max(1)));
     for (cell, panel) in cells.iter().zip(&f.panels) {
         draw_panel(cell, panel)?;
+    }
+    let (w, _) = legend.dim_in_pixel();
+    let col_w = (w.saturating_sub(120) / cols as u32) as i32;
+    for (k, l) in f.legend.iter().enumerate() {
+        let (r, c) = ((k / cols) as i32, (k % cols) as i32);
+        let at = (
+            90 + c * col_w,
+            8 + r * LEGEND_ROW as i32 + LEGEND_ROW as i32 / 2,
+        );
+        draw_entry(&legend, l, at)?;
     }
     root.present()?;
     Ok(())
@@ -268,9 +297,12 @@ fn draw_figure<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, f: &Figure) -> 
 pub fn svg(f: &Figure) -> anyhow::Result<String> {
     init_font()?;
     let mut out = String::new();
-    draw_figure(SVGBackend::with_string(&mut out, f.size).into_drawing_area(), f)
-        .map_err(|e| anyhow!("{e}"))
-        .with_context(|| format!("drawing {}", f.stem))?;
+    draw_figure(
+        SVGBackend::with_string(&mut out, f.size).into_drawing_area(),
+        f,
+    )
+    .map_err(|e| anyhow!("{e}"))
+    .with_context(|| format!("drawing {}", f.stem))?;
     Ok(out)
 }
 
@@ -307,6 +339,7 @@ mod tests {
                 BLACK,
                 vec![(0.0, 0.0), (1.0, 3e-9), (2.0, 0.02)],
             )],
+            vlines: Vec::new(),
         };
         let (lo, hi, floor) = y_range(&p);
         assert!((hi - (-1.0)).abs() < 1e-12 && (lo - (-5.0)).abs() < 1e-12);

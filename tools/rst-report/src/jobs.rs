@@ -109,12 +109,12 @@ pub fn variant_text(spec: &RunSpec) -> anyhow::Result<String> {
 fn apply(edit: &Edit, arm: &mut rst_scenario::ArmFile, base: &Path) -> anyhow::Result<()> {
     match edit {
         Edit::Weights(w) => match &mut arm.resolver {
-            ResolverConfig::Whitney(p) => p.weights = w.clone(),
+            Some(ResolverConfig::Whitney(p)) => p.weights = w.clone(),
             other => bail!(
                 "{}: arm `{}`: a weighting needs the Whitney resolver, not `{}`",
                 base.display(),
                 arm.id,
-                other.id()
+                other.as_ref().map_or("none", |r| r.id())
             ),
         },
         Edit::Rotation(rpy) => match &mut arm.command {

@@ -146,7 +146,7 @@ fn runs_share_dual_arm_setup_except_the_weighting() {
         assert_eq!(f.arms.len(), 1, "{name}");
         let mut arm = f.arms[0].clone();
         match (&mut arm.resolver, &reference.resolver) {
-            (ResolverConfig::Whitney(p), ResolverConfig::Whitney(q)) => {
+            (Some(ResolverConfig::Whitney(p)), Some(ResolverConfig::Whitney(q))) => {
                 p.weights = q.weights.clone();
             }
             _ => panic!("{name}: both must use the Whitney resolver"),

@@ -256,6 +256,9 @@ pub fn build_graph(
         return Ok(graph);
     };
     let dir = s.dir();
+    if let rst_scenario::coordination::CooperativeForm::Joint(_) = coop.form {
+        return joint_graph(s, coop, diagnostics, fault);
+    }
     let mut held = Vec::with_capacity(coop.arms.len());
     let mut others = Vec::new();
     for (i, a) in s.arms.iter().enumerate() {
@@ -307,6 +310,84 @@ pub fn build_graph(
     rst_exec::CooperativeModules::new(Box::new(coordinator), held)
         .add_to(&mut graph)
         .map_err(|e| anyhow::anyhow!("{}: {e}", s.path.display()))?;
+    for arm in others {
+        arm.add_to(&mut graph);
+    }
+    Ok(graph)
+}
+
+/// The graph of a scenario whose coordination resolves its arms jointly: per coordinated arm
+/// its kinematics and plant, one joint coordinator (`rst_exec::JointCooperativeModules`) for
+/// all of them, then the other arms with their own modules.
+///
+/// The resolver faults of `--inject-fault` go to the first arm's resolver, which a jointly
+/// resolved arm does not have: they are refused here.
+fn joint_graph(
+    s: &Scenario,
+    coop: &rst_scenario::Cooperation,
+    diagnostics: Diagnostics,
+    fault: Option<Fault>,
+) -> anyhow::Result<GraphBuilder> {
+    if let Some(f) = fault.filter(|f| !matches!(f, Fault::Write(_))) {
+        anyhow::bail!(
+            "--inject-fault {f:?}: the arms of {} are resolved jointly, without a resolver of \
+             their own to inject it into",
+            s.path.display()
+        );
+    }
+    use rst_core::JointCoordinator;
+    let dir = s.dir();
+    let mut held = Vec::with_capacity(coop.arms.len());
+    let mut others = Vec::new();
+    for (i, a) in s.arms.iter().enumerate() {
+        let ctx = |role: &str| {
+            format!(
+                "{}: arm `{}`: building the {role}",
+                s.path.display(),
+                a.arm.id
+            )
+        };
+        let plant = modules::build_plant(a, s.seed, i as u32)
+            .map_err(anyhow::Error::new)
+            .with_context(|| ctx("plant"))?;
+        let kinematics = modules::build_kinematics(a);
+        let dof = a.arm.model.dof();
+        if coop.arms.contains(&i) {
+            held.push(rst_exec::JointCoordinatedArm {
+                id: a.arm.id.clone(),
+                dof,
+                kinematics,
+                plant,
+            });
+        } else {
+            let mut resolver = modules::build_resolver(a)
+                .map_err(anyhow::Error::new)
+                .with_context(|| ctx("resolver"))?;
+            resolver.set_diagnostics(diagnostics);
+            let source = modules::build_command(a, &dir)
+                .map_err(anyhow::Error::new)
+                .with_context(|| ctx("command source"))?;
+            others.push(ArmModules::new(
+                a.arm.id.clone(),
+                dof,
+                kinematics,
+                source,
+                resolver,
+                plant,
+            ));
+        }
+    }
+    let mut coordinator = rst_scenario::coordination::build_joint(coop, &s.arms, &dir)
+        .map_err(anyhow::Error::new)
+        .with_context(|| format!("{}: building the joint coordinator", s.path.display()))?;
+    coordinator.set_diagnostics(diagnostics);
+    let mut graph = GraphBuilder::new();
+    rst_exec::JointCooperativeModules {
+        coordinator: Box::new(coordinator),
+        arms: held,
+    }
+    .add_to(&mut graph)
+    .map_err(|e| anyhow::anyhow!("{}: {e}", s.path.display()))?;
     for arm in others {
         arm.add_to(&mut graph);
     }

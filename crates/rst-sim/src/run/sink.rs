@@ -542,7 +542,7 @@ fn parameters_si(s: &Scenario) -> String {
         q0_rad: Vec<f64>,
         command: &'a Option<rst_scenario::CommandConfig>,
         goals_in_base: Vec<[f64; 7]>,
-        resolver: &'a rst_scenario::ResolverConfig,
+        resolver: &'a Option<rst_scenario::ResolverConfig>,
         plant: rst_arm_sim::Params,
     }
     #[derive(Serialize)]
