@@ -10,3 +10,4 @@ mod exec;
 mod failures;
 mod graph;
 mod joint_coordinated;
+mod zz_dump;

@@ -21,8 +21,8 @@ pub enum CoordinationFile {
     /// Each arm follows its own command (open loop between the arms).
     #[default]
     None,
-    /// The listed arms hold one rigid object.
-    Cooperative(CooperativeFile),
+    /// The listed arms hold one rigid object (boxed: the file form is large beside `None`).
+    Cooperative(Box<CooperativeFile>),
 }
 
 /// Arms holding one rigid object, as written in the scenario.

@@ -11,6 +11,7 @@ use anyhow::Context;
 use rst_core::Diagnostics;
 use rst_exec::{ArmModules, ExecConfig, Executive, GraphBuilder, Pacing, RunOutcome};
 use rst_record::McapRecorder;
+use rst_scenario::coordination::CooperativeForm;
 use rst_scenario::{modules, Scenario};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -194,6 +195,72 @@ pub fn build_arms(s: &Scenario) -> anyhow::Result<Vec<ArmModules>> {
     build_arms_with(s, Diagnostics::Cheap, None)
 }
 
+/// The modules of arm `i` of a scenario, each built on demand with the error naming the
+/// scenario, the arm and the role.
+struct ArmBuild<'a> {
+    s: &'a Scenario,
+    i: usize,
+    a: &'a rst_scenario::ArmSetup,
+}
+
+impl ArmBuild<'_> {
+    fn context(&self, role: &str) -> String {
+        format!(
+            "{}: arm `{}`: building the {role}",
+            self.s.path.display(),
+            self.a.arm.id
+        )
+    }
+
+    fn source(&self) -> anyhow::Result<Box<dyn rst_core::CommandSource>> {
+        modules::build_command(self.a, &self.s.dir())
+            .map_err(anyhow::Error::new)
+            .with_context(|| self.context("command source"))
+    }
+
+    /// The resolver, asked for `diagnostics`; the first arm's wrapped with `fault`, if it is
+    /// one of a resolver.
+    fn resolver(
+        &self,
+        diagnostics: Diagnostics,
+        fault: Option<Fault>,
+    ) -> anyhow::Result<Box<dyn rst_core::Resolver>> {
+        let mut resolver = modules::build_resolver(self.a)
+            .map_err(anyhow::Error::new)
+            .with_context(|| self.context("resolver"))?;
+        resolver.set_diagnostics(diagnostics);
+        if let (0, Some(f)) = (self.i, fault) {
+            resolver = f.wrap_resolver(resolver);
+        }
+        Ok(resolver)
+    }
+
+    fn plant(&self) -> anyhow::Result<Box<dyn rst_core::Plant>> {
+        modules::build_plant(self.a, self.s.seed, self.i as u32)
+            .map_err(anyhow::Error::new)
+            .with_context(|| self.context("plant"))
+    }
+
+    /// Every module of an arm with its own command source and resolver.
+    fn modules(&self, diagnostics: Diagnostics, fault: Option<Fault>) -> anyhow::Result<ArmModules> {
+        let source = self.source()?;
+        let resolver = self.resolver(diagnostics, fault)?;
+        Ok(ArmModules::new(
+            self.a.arm.id.clone(),
+            self.a.arm.model.dof(),
+            modules::build_kinematics(self.a),
+            source,
+            resolver,
+            self.plant()?,
+        ))
+    }
+}
+
+/// Every arm of `s` as an [`ArmBuild`].
+fn arm_builds(s: &Scenario) -> impl Iterator<Item = ArmBuild<'_>> {
+    s.arms.iter().enumerate().map(move |(i, a)| ArmBuild { s, i, a })
+}
+
 /// Build the modules of every arm of a loaded scenario, each resolver asked for `diagnostics`
 /// (a caller that records them asks for [`Diagnostics::Exact`]), the first arm's resolver with
 /// `fault`, if it is one of a resolver.
@@ -202,194 +269,76 @@ pub fn build_arms_with(
     diagnostics: Diagnostics,
     fault: Option<Fault>,
 ) -> anyhow::Result<Vec<ArmModules>> {
-    let dir = s.dir();
-    s.arms
-        .iter()
-        .enumerate()
-        .map(|(i, a)| {
-            let ctx = |role: &str| {
-                format!(
-                    "{}: arm `{}`: building the {role}",
-                    s.path.display(),
-                    a.arm.id
-                )
-            };
-            let source = modules::build_command(a, &dir)
-                .map_err(anyhow::Error::new)
-                .with_context(|| ctx("command source"))?;
-            let mut resolver = modules::build_resolver(a)
-                .map_err(anyhow::Error::new)
-                .with_context(|| ctx("resolver"))?;
-            resolver.set_diagnostics(diagnostics);
-            if let (0, Some(f)) = (i, fault) {
-                resolver = f.wrap_resolver(resolver);
-            }
-            let plant = modules::build_plant(a, s.seed, i as u32)
-                .map_err(anyhow::Error::new)
-                .with_context(|| ctx("plant"))?;
-            Ok(ArmModules::new(
-                a.arm.id.clone(),
-                a.arm.model.dof(),
-                modules::build_kinematics(a),
-                source,
-                resolver,
-                plant,
-            ))
-        })
-        .collect()
+    arm_builds(s).map(|b| b.modules(diagnostics, fault)).collect()
 }
 
 /// The graph of a loaded scenario: every arm's modules (see [`build_arms_with`]) and, when the
 /// scenario has a cooperative coordination, the coordinator in place of the coordinated arms'
-/// command sources (`rst_exec::CooperativeModules`). The arms' taps are in the scenario's arm
-/// order (a loaded scenario lists the coordinated arms first).
+/// command sources (`rst_exec::CooperativeModules`), or, in its joint form, in place of their
+/// command sources and resolvers (`rst_exec::JointCooperativeModules`). The arms' taps are in
+/// the scenario's arm order (a loaded scenario lists the coordinated arms first).
+///
+/// In the joint form, the resolver faults of `--inject-fault` (which go to the first arm's
+/// resolver, which a jointly resolved arm does not have) are refused.
 pub fn build_graph(
     s: &Scenario,
     diagnostics: Diagnostics,
     fault: Option<Fault>,
 ) -> anyhow::Result<GraphBuilder> {
+    let mut graph = GraphBuilder::new();
     let Some(coop) = &s.coordination else {
-        let mut graph = GraphBuilder::new();
         for arm in build_arms_with(s, diagnostics, fault)? {
             arm.add_to(&mut graph);
         }
         return Ok(graph);
     };
+    let held = |b: &ArmBuild<'_>| coop.arms.contains(&b.i);
     let dir = s.dir();
-    if let rst_scenario::coordination::CooperativeForm::Joint(_) = coop.form {
-        return joint_graph(s, coop, diagnostics, fault);
-    }
-    let mut held = Vec::with_capacity(coop.arms.len());
-    let mut others = Vec::new();
-    for (i, a) in s.arms.iter().enumerate() {
-        let ctx = |role: &str| {
-            format!(
-                "{}: arm `{}`: building the {role}",
-                s.path.display(),
-                a.arm.id
-            )
-        };
-        let mut resolver = modules::build_resolver(a)
-            .map_err(anyhow::Error::new)
-            .with_context(|| ctx("resolver"))?;
-        resolver.set_diagnostics(diagnostics);
-        if let (0, Some(f)) = (i, fault) {
-            resolver = f.wrap_resolver(resolver);
-        }
-        let plant = modules::build_plant(a, s.seed, i as u32)
-            .map_err(anyhow::Error::new)
-            .with_context(|| ctx("plant"))?;
-        let kinematics = modules::build_kinematics(a);
-        let dof = a.arm.model.dof();
-        if coop.arms.contains(&i) {
-            held.push(rst_exec::CoordinatedArm::new(
-                a.arm.id.clone(),
-                dof,
-                kinematics,
-                resolver,
-                plant,
-            ));
-        } else {
-            let source = modules::build_command(a, &dir)
+    let context = |what: &str| format!("{}: building the {what}", s.path.display());
+    let added = match coop.form {
+        CooperativeForm::PerArm => {
+            let mut arms = Vec::with_capacity(coop.arms.len());
+            for b in arm_builds(s).filter(held) {
+                arms.push(rst_exec::CoordinatedArm::new(
+                    b.a.arm.id.clone(),
+                    b.a.arm.model.dof(),
+                    modules::build_kinematics(b.a),
+                    b.resolver(diagnostics, fault)?,
+                    b.plant()?,
+                ));
+            }
+            let coordinator = rst_scenario::coordination::build(coop, &s.arms, &dir)
                 .map_err(anyhow::Error::new)
-                .with_context(|| ctx("command source"))?;
-            others.push(ArmModules::new(
-                a.arm.id.clone(),
-                dof,
-                kinematics,
-                source,
-                resolver,
-                plant,
-            ));
+                .with_context(|| context("coordinator"))?;
+            rst_exec::CooperativeModules::new(Box::new(coordinator), arms).add_to(&mut graph)
         }
-    }
-    let coordinator = rst_scenario::coordination::build(coop, &s.arms, &dir)
-        .map_err(anyhow::Error::new)
-        .with_context(|| format!("{}: building the coordinator", s.path.display()))?;
-    let mut graph = GraphBuilder::new();
-    rst_exec::CooperativeModules::new(Box::new(coordinator), held)
-        .add_to(&mut graph)
-        .map_err(|e| anyhow::anyhow!("{}: {e}", s.path.display()))?;
-    for arm in others {
-        arm.add_to(&mut graph);
-    }
-    Ok(graph)
-}
-
-/// The graph of a scenario whose coordination resolves its arms jointly: per coordinated arm
-/// its kinematics and plant, one joint coordinator (`rst_exec::JointCooperativeModules`) for
-/// all of them, then the other arms with their own modules.
-///
-/// The resolver faults of `--inject-fault` go to the first arm's resolver, which a jointly
-/// resolved arm does not have: they are refused here.
-fn joint_graph(
-    s: &Scenario,
-    coop: &rst_scenario::Cooperation,
-    diagnostics: Diagnostics,
-    fault: Option<Fault>,
-) -> anyhow::Result<GraphBuilder> {
-    if let Some(f) = fault.filter(|f| !matches!(f, Fault::Write(_))) {
-        anyhow::bail!(
-            "--inject-fault {f:?}: the arms of {} are resolved jointly, without a resolver of \
-             their own to inject it into",
-            s.path.display()
-        );
-    }
-    use rst_core::JointCoordinator;
-    let dir = s.dir();
-    let mut held = Vec::with_capacity(coop.arms.len());
-    let mut others = Vec::new();
-    for (i, a) in s.arms.iter().enumerate() {
-        let ctx = |role: &str| {
-            format!(
-                "{}: arm `{}`: building the {role}",
-                s.path.display(),
-                a.arm.id
-            )
-        };
-        let plant = modules::build_plant(a, s.seed, i as u32)
-            .map_err(anyhow::Error::new)
-            .with_context(|| ctx("plant"))?;
-        let kinematics = modules::build_kinematics(a);
-        let dof = a.arm.model.dof();
-        if coop.arms.contains(&i) {
-            held.push(rst_exec::JointCoordinatedArm {
-                id: a.arm.id.clone(),
-                dof,
-                kinematics,
-                plant,
-            });
-        } else {
-            let mut resolver = modules::build_resolver(a)
+        CooperativeForm::Joint(_) => {
+            if let Some(f) = fault.filter(|f| !matches!(f, Fault::Write(_))) {
+                anyhow::bail!(
+                    "--inject-fault {f:?}: the arms of {} are resolved jointly, without a \
+                     resolver of their own to inject it into",
+                    s.path.display()
+                );
+            }
+            let mut arms = Vec::with_capacity(coop.arms.len());
+            for b in arm_builds(s).filter(held) {
+                arms.push(rst_exec::JointCoordinatedArm {
+                    id: b.a.arm.id.clone(),
+                    dof: b.a.arm.model.dof(),
+                    kinematics: modules::build_kinematics(b.a),
+                    plant: b.plant()?,
+                });
+            }
+            let mut coordinator = rst_scenario::coordination::build_joint(coop, &s.arms, &dir)
                 .map_err(anyhow::Error::new)
-                .with_context(|| ctx("resolver"))?;
-            resolver.set_diagnostics(diagnostics);
-            let source = modules::build_command(a, &dir)
-                .map_err(anyhow::Error::new)
-                .with_context(|| ctx("command source"))?;
-            others.push(ArmModules::new(
-                a.arm.id.clone(),
-                dof,
-                kinematics,
-                source,
-                resolver,
-                plant,
-            ));
+                .with_context(|| context("joint coordinator"))?;
+            rst_core::JointCoordinator::set_diagnostics(&mut coordinator, diagnostics);
+            rst_exec::JointCooperativeModules::new(Box::new(coordinator), arms).add_to(&mut graph)
         }
-    }
-    let mut coordinator = rst_scenario::coordination::build_joint(coop, &s.arms, &dir)
-        .map_err(anyhow::Error::new)
-        .with_context(|| format!("{}: building the joint coordinator", s.path.display()))?;
-    coordinator.set_diagnostics(diagnostics);
-    let mut graph = GraphBuilder::new();
-    rst_exec::JointCooperativeModules {
-        coordinator: Box::new(coordinator),
-        arms: held,
-    }
-    .add_to(&mut graph)
-    .map_err(|e| anyhow::anyhow!("{}: {e}", s.path.display()))?;
-    for arm in others {
-        arm.add_to(&mut graph);
+    };
+    added.map_err(|e| anyhow::anyhow!("{}: {e}", s.path.display()))?;
+    for b in arm_builds(s).filter(|b| !held(b)) {
+        b.modules(diagnostics, fault)?.add_to(&mut graph);
     }
     Ok(graph)
 }
