@@ -166,71 +166,54 @@ impl Cooperation {
             }
             _ => (f64::NAN, f64::NAN),
         };
-        let msg = match object {
-            Some(o) => {
-                let tw = &o.twist_por_in_base;
-                ObjectPoseMsg {
-                    timestamp: t,
-                    tick,
-                    t_s,
-                    frame_id: "world",
-                    valid: self.valid,
-                    position,
-                    orientation,
-                    rpy_rad,
-                    sensed_valid: self.sensed_valid,
-                    sensed_position,
-                    sensed_orientation,
-                    sensed_rpy_rad,
-                    has_command: true,
-                    commanded_velocity: V3 {
-                        x: tw[0],
-                        y: tw[1],
-                        z: tw[2],
-                    },
-                    commanded_angular_velocity: V3 {
-                        x: tw[3],
-                        y: tw[4],
-                        z: tw[5],
-                    },
-                    status: o.status.as_str(),
-                    status_code: i32::from(status_code(o.status)),
-                    has_goal: goal.is_some(),
-                    goal_index: o.goal_index,
-                    goal: goal.map_or(GoalMsg::NAN, GoalMsg::new),
-                    position_error_m: o.position_error_m,
-                    angle_error_rad: o.angle_error_rad,
-                    actual_position_error_m,
-                    actual_angle_error_rad,
-                }
-            }
-            None => ObjectPoseMsg {
-                timestamp: t,
-                tick,
-                t_s,
-                frame_id: "world",
-                valid: self.valid,
-                position,
-                orientation,
-                rpy_rad,
-                sensed_valid: self.sensed_valid,
-                sensed_position,
-                sensed_orientation,
-                sensed_rpy_rad,
-                has_command: false,
-                commanded_velocity: V3::NAN,
-                commanded_angular_velocity: V3::NAN,
-                status: "",
-                status_code: -1,
-                has_goal: false,
-                goal_index: 0,
-                goal: GoalMsg::NAN,
-                position_error_m: f64::NAN,
-                angle_error_rad: f64::NAN,
-                actual_position_error_m,
-                actual_angle_error_rad,
-            },
+        // without an object command: its fields are absent (NaN, no status, no goal)
+        let mut msg = ObjectPoseMsg {
+            timestamp: t,
+            tick,
+            t_s,
+            frame_id: "world",
+            valid: self.valid,
+            position,
+            orientation,
+            rpy_rad,
+            sensed_valid: self.sensed_valid,
+            sensed_position,
+            sensed_orientation,
+            sensed_rpy_rad,
+            has_command: false,
+            commanded_velocity: V3::NAN,
+            commanded_angular_velocity: V3::NAN,
+            status: "",
+            status_code: -1,
+            has_goal: false,
+            goal_index: 0,
+            goal: GoalMsg::NAN,
+            position_error_m: f64::NAN,
+            angle_error_rad: f64::NAN,
+            actual_position_error_m,
+            actual_angle_error_rad,
         };
+        if let Some(o) = object {
+            let tw = &o.twist_por_in_base;
+            msg.has_command = true;
+            msg.commanded_velocity = V3 {
+                x: tw[0],
+                y: tw[1],
+                z: tw[2],
+            };
+            msg.commanded_angular_velocity = V3 {
+                x: tw[3],
+                y: tw[4],
+                z: tw[5],
+            };
+            msg.status = o.status.as_str();
+            msg.status_code = i32::from(status_code(o.status));
+            msg.has_goal = goal.is_some();
+            msg.goal_index = o.goal_index;
+            msg.goal = goal.map_or(GoalMsg::NAN, GoalMsg::new);
+            msg.position_error_m = o.position_error_m;
+            msg.angle_error_rad = o.angle_error_rad;
+        }
         out.emit_as(self.channel, &msg, |b| msg.proto(b))
     }
 }

@@ -134,6 +134,21 @@ fn record_held(s: &RecorderSetup, encoding: Encoding, ticks: u64) -> Vec<u8> {
         .into_inner()
 }
 
+/// Record one cycle `c` of setup `s` (tick 0, no object command); its `/coordination/error`.
+fn first_coordination_error(s: &RecorderSetup, c: &[rst_core::ArmCycle]) -> Value {
+    let mut rec =
+        McapRecorder::new(Cursor::new(Vec::new()), s, &RecorderOptions::default()).unwrap();
+    rec.record(&Tick::new(0, 1.0 / RATE_HZ), c).unwrap();
+    let bytes = rec
+        .finish(&serde_json::json!({}))
+        .unwrap()
+        .writer
+        .into_inner();
+    topic_messages(&bytes, "/coordination/error").unwrap()[0]
+        .value
+        .clone()
+}
+
 fn v3(v: &Value) -> Vector3<f64> {
     Vector3::new(
         v["x"].as_f64().unwrap(),
@@ -467,15 +482,7 @@ fn sensed_grasp_errors_come_from_the_sensed_joint_angles() {
     }
     c[1].sensed.q[2] += 0.01;
     c[1].sensed.q[5] -= 0.02;
-    let mut rec =
-        McapRecorder::new(Cursor::new(Vec::new()), &s, &RecorderOptions::default()).unwrap();
-    rec.record(&Tick::new(0, 1.0 / RATE_HZ), &c).unwrap();
-    let bytes = rec
-        .finish(&serde_json::json!({}))
-        .unwrap()
-        .writer
-        .into_inner();
-    let msg = &topic_messages(&bytes, "/coordination/error").unwrap()[0].value;
+    let msg = &first_coordination_error(&s, &c);
     let sensed: Vec<Isometry3<f64>> = (0..2)
         .map(|a| por(&s, a, c[a].sensed.q.as_slice()))
         .collect();
@@ -518,15 +525,7 @@ fn a_cooperation_of_some_arms_in_its_own_order() {
         cycle.actual.q.copy_from_slice(&q(a));
         cycle.sensed.q.copy_from_slice(&q(a));
     }
-    let mut rec =
-        McapRecorder::new(Cursor::new(Vec::new()), &s, &RecorderOptions::default()).unwrap();
-    rec.record(&Tick::new(0, 1.0 / RATE_HZ), &c).unwrap();
-    let bytes = rec
-        .finish(&serde_json::json!({}))
-        .unwrap()
-        .writer
-        .into_inner();
-    let msg = &topic_messages(&bytes, "/coordination/error").unwrap()[0].value;
+    let msg = &first_coordination_error(&s, &c);
     assert_eq!(msg["reference_arm"], "left");
     assert_eq!(msg["grasp_reference_arm"], "third");
     assert_abs_diff_eq!(f(&msg["grasp_position_error_m"]), 0.01, epsilon = 1e-12);
