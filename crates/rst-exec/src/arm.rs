@@ -11,9 +11,9 @@
 //! `initial()` at tick 0); everything else is read in the same tick.
 
 use crate::check;
-use crate::graph::{ArmTap, GraphBuilder, NodeInfo, PortRef};
+use crate::graph::GraphBuilder;
 use crate::node::{buffer, AnyMsg, BadOutput, Inputs, Node, Outputs, PortDecl, Ports};
-use crate::report::Role;
+use crate::wiring::{self, Control};
 use rst_core::{
     CommandSource, Diagnostics, JointCommand, JointVec, ModuleError, Plant, PlantOutput,
     PoseJacobian, Resolver, ResolverInput, StateKinematics, TaskCommand, Tick,
@@ -57,7 +57,7 @@ impl ArmModules {
         }
     }
 
-    /// Kinds of the command source, resolver and plant, in [`Role::ALL`] order.
+    /// Kinds of the command source, resolver and plant, in [`Role::ALL`](crate::Role::ALL) order.
     pub fn kinds(&self) -> [&'static str; 3] {
         [self.source.kind(), self.resolver.kind(), self.plant.kind()]
     }
@@ -72,56 +72,14 @@ impl ArmModules {
             resolver,
             plant,
         } = self;
-        let kinds = [source.kind(), resolver.kind(), plant.kind()];
-        let node = |role| NodeInfo::of_arm(&id, role);
-        let port = |role: Role, name: &str| PortRef::new(format!("{id}/{role}"), name);
-        graph
-            .node(
-                node(Role::Kinematics),
-                Box::new(KinematicsNode {
-                    module: kinematics,
-                    dof,
-                }),
-            )
-            .node(
-                node(Role::Command),
-                Box::new(CommandNode { module: source }),
-            )
-            .node(
-                node(Role::Resolver),
-                Box::new(ResolverNode {
-                    module: resolver,
-                    dof,
-                }),
-            )
-            .node(
-                node(Role::Plant),
-                Box::new(PlantNode { module: plant, dof }),
-            );
-        let state = port(Role::Plant, STATE);
-        for role in [Role::Kinematics, Role::Command, Role::Resolver] {
-            graph.feedback(state.clone(), port(role, STATE));
-        }
-        for role in [Role::Command, Role::Resolver] {
-            graph.edge(port(Role::Kinematics, KINEMATICS), port(role, KINEMATICS));
-        }
-        graph
-            .edge(
-                port(Role::Command, TASK_COMMAND),
-                port(Role::Resolver, TASK_COMMAND),
-            )
-            .edge(
-                port(Role::Resolver, JOINT_COMMAND),
-                port(Role::Plant, JOINT_COMMAND),
-            )
-            .arm(ArmTap {
-                id: id.clone(),
-                dof,
-                kinds,
-                state,
-                command: port(Role::Command, TASK_COMMAND),
-                joint_command: port(Role::Resolver, JOINT_COMMAND),
-            });
+        wiring::add_arm(
+            graph,
+            id,
+            dof,
+            kinematics,
+            Control::Own { source, resolver },
+            plant,
+        );
     }
 }
 
@@ -160,6 +118,7 @@ macro_rules! forward_lifecycle {
         }
     };
 }
+pub(crate) use forward_lifecycle;
 
 fn bad(b: check::Bad) -> BadOutput {
     BadOutput(b)

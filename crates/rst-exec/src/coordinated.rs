@@ -14,14 +14,11 @@
 //! tick `k - 1`, over a feedback edge) and the kinematics of that state (same tick), and writes
 //! every arm's task command of tick `k` and the object's.
 
-use crate::arm::{
-    KinematicsNode, PlantNode, ResolverNode, JOINT_COMMAND, KINEMATICS, STATE, TASK_COMMAND,
-};
+use crate::arm::{forward_lifecycle, KINEMATICS, STATE};
 use crate::check;
-use crate::executive::check_arms;
-use crate::graph::{ArmTap, GraphBuilder, NodeInfo, PortRef, TaskTap};
+use crate::graph::GraphBuilder;
 use crate::node::{buffer, AnyMsg, BadOutput, Inputs, Node, Outputs, PortDecl, Ports};
-use crate::report::Role;
+use crate::wiring::{self, Control};
 use crate::ExecError;
 use rst_core::{
     CoordinatedInputs, CoordinatedOutputs, Coordinator, ModuleError, Plant, PlantOutput,
@@ -55,23 +52,7 @@ impl CoordinatorNode {
         module: Box<dyn Coordinator>,
         arms: Vec<(String, usize)>,
     ) -> Result<Self, ExecError> {
-        if module.arms() != arms.len() {
-            let ids = arms
-                .iter()
-                .map(|(id, _)| format!("`{id}`"))
-                .collect::<Vec<_>>()
-                .join(", ");
-            return Err(ExecError::Config {
-                field: "coordinator".into(),
-                reason: format!(
-                    "the `{}` coordinator is built for {} arms, but the run has {} ({})",
-                    module.kind(),
-                    module.arms(),
-                    arms.len(),
-                    if ids.is_empty() { "none" } else { &ids }
-                ),
-            });
-        }
+        check_coordinator_arms(module.kind(), module.arms(), &arms)?;
         Ok(Self { module, arms })
     }
 
@@ -105,10 +86,11 @@ impl std::fmt::Debug for CoordinatorNode {
     }
 }
 
-/// The node's inputs by arm: arm `a`'s state is input `2 a`, its kinematics input `2 a + 1`.
-struct ArmInputs<'i, 'a> {
-    inputs: &'i Inputs<'a>,
-    arms: usize,
+/// The inputs of a coordinator node by arm: arm `a`'s state is input `2 a`, its kinematics
+/// input `2 a + 1` (see [`arm_inputs`]).
+pub(crate) struct ArmInputs<'i, 'a> {
+    pub(crate) inputs: &'i Inputs<'a>,
+    pub(crate) arms: usize,
 }
 
 impl CoordinatedInputs for ArmInputs<'_, '_> {
@@ -117,22 +99,59 @@ impl CoordinatedInputs for ArmInputs<'_, '_> {
     }
 
     fn state(&self, arm: usize) -> &PlantOutput {
-        assert!(
-            arm < self.arms,
-            "arm index {arm} out of range: {} arms",
-            self.arms
-        );
+        check_arm_index(arm, self.arms);
         self.inputs.get::<PlantOutput>(2 * arm)
     }
 
     fn kinematics(&self, arm: usize) -> &PoseJacobian {
-        assert!(
-            arm < self.arms,
-            "arm index {arm} out of range: {} arms",
-            self.arms
-        );
+        check_arm_index(arm, self.arms);
         self.inputs.get::<PoseJacobian>(2 * arm + 1)
     }
+}
+
+/// Panic unless `arm` is an index of `arms` arms (a coordinator's bug, not a run's condition).
+pub(crate) fn check_arm_index(arm: usize, arms: usize) {
+    assert!(arm < arms, "arm index {arm} out of range: {arms} arms");
+}
+
+/// The inputs of a coordinator node for `arms` (`(id, dof)`): `<id>_state` (`PlantOutput`) and
+/// `<id>_kinematics` (`PoseJacobian`) of every arm, in arm order.
+pub(crate) fn arm_inputs(arms: &[(String, usize)]) -> Vec<PortDecl> {
+    let mut inputs = Vec::with_capacity(2 * arms.len());
+    for (id, _) in arms {
+        inputs.push(PortDecl::new::<PlantOutput>(CoordinatorNode::state_port(
+            id,
+        )));
+        inputs.push(PortDecl::new::<PoseJacobian>(
+            CoordinatorNode::kinematics_port(id),
+        ));
+    }
+    inputs
+}
+
+/// Refuse a coordinator of kind `kind` built for `built_for` arms for the `arms` (`(id, dof)`)
+/// of a run with another number of arms ([`ExecError::Config`] of field `coordinator`).
+pub(crate) fn check_coordinator_arms(
+    kind: &str,
+    built_for: usize,
+    arms: &[(String, usize)],
+) -> Result<(), ExecError> {
+    if built_for == arms.len() {
+        return Ok(());
+    }
+    let ids = arms
+        .iter()
+        .map(|(id, _)| format!("`{id}`"))
+        .collect::<Vec<_>>()
+        .join(", ");
+    Err(ExecError::Config {
+        field: "coordinator".into(),
+        reason: format!(
+            "the `{kind}` coordinator is built for {built_for} arms, but the run has {} ({})",
+            arms.len(),
+            if ids.is_empty() { "none" } else { &ids }
+        ),
+    })
 }
 
 /// The node's arm commands: arm `a`'s is output `a`.
@@ -147,34 +166,16 @@ impl CoordinatedOutputs for ArmOutputs<'_> {
     }
 
     fn command(&mut self, arm: usize) -> &mut TaskCommand {
-        assert!(
-            arm < self.arms,
-            "arm index {arm} out of range: {} arms",
-            self.arms
-        );
+        check_arm_index(arm, self.arms);
         self.outputs.get_mut::<TaskCommand>(arm)
     }
 }
 
 impl Node for CoordinatorNode {
-    fn kind(&self) -> &'static str {
-        self.module.kind()
-    }
-
-    fn start(&mut self, tick: &Tick) -> Result<(), ModuleError> {
-        self.module.start(tick)
-    }
-
-    fn stop(&mut self) -> Result<(), ModuleError> {
-        self.module.stop()
-    }
+    forward_lifecycle!();
 
     fn ports(&self) -> Ports {
-        let mut inputs = Vec::with_capacity(2 * self.arms.len());
-        for (id, _) in &self.arms {
-            inputs.push(PortDecl::new::<PlantOutput>(Self::state_port(id)));
-            inputs.push(PortDecl::new::<PoseJacobian>(Self::kinematics_port(id)));
-        }
+        let inputs = arm_inputs(&self.arms);
         let mut outputs: Vec<PortDecl> = self
             .arms
             .iter()
@@ -275,35 +276,22 @@ impl CooperativeModules {
 
     /// Add the cooperative graph to `graph`: per arm its kinematics, resolver and plant nodes
     /// (`<id>/kinematics`, `<id>/resolver`, `<id>/plant`) with the edges of the per-arm graph
-    /// and its [`ArmTap`] (its command is the coordinator's `<id>_command`; kinds: coordinator,
-    /// resolver, plant); then the node `coordinator` (role [`Role::Coordinator`]), fed every
-    /// arm's state over a feedback edge and its kinematics in the same tick, writing each arm's
-    /// task command to its resolver; and the task tap [`OBJECT_TAP`] on its
-    /// [`OBJECT_COMMAND`].
+    /// and its [`ArmTap`](crate::ArmTap) (its command is the coordinator's `<id>_command`;
+    /// kinds: coordinator, resolver, plant); then the node `coordinator` (role
+    /// [`Role::Coordinator`](crate::Role::Coordinator)), fed every arm's state over a feedback
+    /// edge and its kinematics in the same tick, writing each arm's task command to its
+    /// resolver; and the task tap [`OBJECT_TAP`] on its [`OBJECT_COMMAND`].
     ///
     /// Checks the arms as [`Executive::new`](crate::Executive::new) does (at least one; ids
     /// unique, non-empty, without `/`; dof > 0), that no arm is named [`OBJECT_TAP`], and that
     /// the coordinator was built for this number of arms ([`ExecError::Config`]).
     pub fn add_to(self, graph: &mut GraphBuilder) -> Result<(), ExecError> {
         let CooperativeModules { coordinator, arms } = self;
-        let list: Vec<(&str, usize)> = arms.iter().map(|a| (a.id.as_str(), a.dof)).collect();
-        check_arms(&list)?;
-        if let Some(i) = arms.iter().position(|a| a.id == OBJECT_TAP) {
-            return Err(ExecError::Config {
-                field: format!("arms[{i}].id"),
-                reason: format!(
-                    "`{OBJECT_TAP}` names the coordinated object's task command in a \
-                     cooperative run, not an arm"
-                ),
-            });
-        }
         let node = CoordinatorNode::new(
             coordinator,
-            arms.iter().map(|a| (a.id.clone(), a.dof)).collect(),
+            wiring::coordinated_arms(arms.iter().map(|a| (a.id.clone(), a.dof)))?,
         )?;
-        let coordinator_kind = node.kind();
-        let coordinator_id = Role::Coordinator.as_str();
-        let at_coordinator = |name: String| PortRef::new(coordinator_id, name);
+        let coordinator = node.kind();
         for arm in arms {
             let CoordinatedArm {
                 id,
@@ -312,73 +300,13 @@ impl CooperativeModules {
                 resolver,
                 plant,
             } = arm;
-            let kinds = [coordinator_kind, resolver.kind(), plant.kind()];
-            let node = |role| NodeInfo::of_arm(&id, role);
-            let port = |role: Role, name: &str| PortRef::new(format!("{id}/{role}"), name);
-            graph
-                .node(
-                    node(Role::Kinematics),
-                    Box::new(KinematicsNode {
-                        module: kinematics,
-                        dof,
-                    }),
-                )
-                .node(
-                    node(Role::Resolver),
-                    Box::new(ResolverNode {
-                        module: resolver,
-                        dof,
-                    }),
-                )
-                .node(
-                    node(Role::Plant),
-                    Box::new(PlantNode { module: plant, dof }),
-                );
-            let state = port(Role::Plant, STATE);
-            for role in [Role::Kinematics, Role::Resolver] {
-                graph.feedback(state.clone(), port(role, STATE));
-            }
-            let command = at_coordinator(CoordinatorNode::command_port(&id));
-            graph
-                .feedback(
-                    state.clone(),
-                    at_coordinator(CoordinatorNode::state_port(&id)),
-                )
-                .edge(
-                    port(Role::Kinematics, KINEMATICS),
-                    port(Role::Resolver, KINEMATICS),
-                )
-                .edge(
-                    port(Role::Kinematics, KINEMATICS),
-                    at_coordinator(CoordinatorNode::kinematics_port(&id)),
-                )
-                .edge(command.clone(), port(Role::Resolver, TASK_COMMAND))
-                .edge(
-                    port(Role::Resolver, JOINT_COMMAND),
-                    port(Role::Plant, JOINT_COMMAND),
-                )
-                .arm(ArmTap {
-                    id: id.clone(),
-                    dof,
-                    kinds,
-                    state,
-                    command,
-                    joint_command: port(Role::Resolver, JOINT_COMMAND),
-                });
+            let control = Control::Coordinated {
+                coordinator,
+                resolver,
+            };
+            wiring::add_arm(graph, id, dof, kinematics, control, plant);
         }
-        graph
-            .node(
-                NodeInfo {
-                    id: coordinator_id.into(),
-                    arm: String::new(),
-                    role: Role::Coordinator,
-                },
-                Box::new(node),
-            )
-            .task_tap(TaskTap::new(
-                OBJECT_TAP,
-                at_coordinator(OBJECT_COMMAND.into()),
-            ));
+        wiring::add_coordinator(graph, Box::new(node));
         Ok(())
     }
 }

@@ -304,15 +304,6 @@ impl GraphBuilder {
         self
     }
 
-    #[doc(hidden)]
-    pub fn tmp_dump(&self) -> String {
-        let mut s = String::new();
-        for (i, n) in &self.nodes { s += &format!("node {i:?} {}\n", n.kind()); }
-        for e in &self.edges { s += &format!("edge {} -> {} {}\n", e.from, e.to, e.delayed); }
-        s += &format!("arms {:?}\ntasks {:?}\n", self.arms, self.tasks);
-        s
-    }
-
     /// Check the graph and order its nodes.
     pub fn build(self) -> Result<Graph, GraphError> {
         build(self)

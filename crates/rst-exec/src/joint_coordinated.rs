@@ -19,17 +19,18 @@
 //! no per-arm resolver runs: the stacked task of all arms is solved over all their joints at
 //! once.
 
-use crate::arm::{KinematicsNode, PlantNode, JOINT_COMMAND, KINEMATICS, STATE};
+use crate::arm::{forward_lifecycle, JOINT_COMMAND};
 use crate::check;
-use crate::coordinated::{CoordinatorNode, OBJECT_COMMAND, OBJECT_TAP};
-use crate::executive::check_arms;
-use crate::graph::{ArmTap, GraphBuilder, NodeInfo, PortRef, TaskTap};
+use crate::coordinated::{
+    arm_inputs, check_arm_index, check_coordinator_arms, ArmInputs, CoordinatorNode, OBJECT_COMMAND,
+};
+use crate::graph::GraphBuilder;
 use crate::node::{buffer, AnyMsg, BadOutput, Inputs, Node, Outputs, PortDecl, Ports};
-use crate::report::Role;
+use crate::wiring::{self, Control};
 use crate::ExecError;
 use rst_core::{
-    CoordinatedInputs, CoordinatedJointOutputs, Diagnostics, JointCommand, JointCoordinator,
-    ModuleError, Plant, PlantOutput, PoseJacobian, StateKinematics, TaskCommand, Tick,
+    CoordinatedJointOutputs, Diagnostics, JointCommand, JointCoordinator, ModuleError, Plant,
+    StateKinematics, TaskCommand, Tick,
 };
 
 /// [`JointCoordinator`] as a node, for arms given as `(id, dof)` in the coordinator's arm order.
@@ -38,11 +39,11 @@ use rst_core::{
 /// arm, in arm order (as [`CoordinatorNode`]); outputs `<id>_command` (`TaskCommand`, the arm's
 /// share of the task) and `<id>_joint_command` (`JointCommand`, sized by the arm's dof) of
 /// every arm, in arm order, then [`OBJECT_COMMAND`] (`TaskCommand`, declared optional). The
-/// coordinator reads and writes them through [`CoordinatedInputs`] and
-/// [`CoordinatedJointOutputs`] by arm index, without allocating. Every task command it writes
-/// is checked like a command source's (finite twist, errors and goal), every joint command
-/// like a resolver's (`qd` and the weights sized by the arm's dof and finite, `at_stop` sized
-/// by dof). [`Node::set_diagnostics`] is passed on to the coordinator.
+/// coordinator reads and writes them through
+/// [`CoordinatedInputs`](rst_core::CoordinatedInputs) and [`CoordinatedJointOutputs`] by arm
+/// index, without allocating. Every task command it writes is checked like a command source's
+/// (finite twist, errors and goal), every joint command like a resolver's (`qd` and the
+/// weights sized by the arm's dof and finite, `at_stop` sized by dof). [`Node::set_diagnostics`] is passed on to the coordinator.
 pub struct JointCoordinatorNode {
     module: Box<dyn JointCoordinator>,
     arms: Vec<(String, usize)>,
@@ -55,23 +56,7 @@ impl JointCoordinatorNode {
         module: Box<dyn JointCoordinator>,
         arms: Vec<(String, usize)>,
     ) -> Result<Self, ExecError> {
-        if module.arms() != arms.len() {
-            let ids = arms
-                .iter()
-                .map(|(id, _)| format!("`{id}`"))
-                .collect::<Vec<_>>()
-                .join(", ");
-            return Err(ExecError::Config {
-                field: "coordinator".into(),
-                reason: format!(
-                    "the `{}` coordinator is built for {} arms, but the run has {} ({})",
-                    module.kind(),
-                    module.arms(),
-                    arms.len(),
-                    if ids.is_empty() { "none" } else { &ids }
-                ),
-            });
-        }
+        check_coordinator_arms(module.kind(), module.arms(), &arms)?;
         Ok(Self { module, arms })
     }
 
@@ -95,53 +80,11 @@ impl std::fmt::Debug for JointCoordinatorNode {
     }
 }
 
-/// The node's inputs by arm: arm `a`'s state is input `2 a`, its kinematics input `2 a + 1`.
-struct ArmInputs<'i, 'a> {
-    inputs: &'i Inputs<'a>,
-    arms: usize,
-}
-
-impl ArmInputs<'_, '_> {
-    fn check(&self, arm: usize) {
-        assert!(
-            arm < self.arms,
-            "arm index {arm} out of range: {} arms",
-            self.arms
-        );
-    }
-}
-
-impl CoordinatedInputs for ArmInputs<'_, '_> {
-    fn arms(&self) -> usize {
-        self.arms
-    }
-
-    fn state(&self, arm: usize) -> &PlantOutput {
-        self.check(arm);
-        self.inputs.get::<PlantOutput>(2 * arm)
-    }
-
-    fn kinematics(&self, arm: usize) -> &PoseJacobian {
-        self.check(arm);
-        self.inputs.get::<PoseJacobian>(2 * arm + 1)
-    }
-}
-
 /// The node's arm outputs: arm `a`'s task command is output `2 a`, its joint command output
 /// `2 a + 1`.
 struct ArmOutputs<'a> {
     outputs: Outputs<'a>,
     arms: usize,
-}
-
-impl ArmOutputs<'_> {
-    fn check(&self, arm: usize) {
-        assert!(
-            arm < self.arms,
-            "arm index {arm} out of range: {} arms",
-            self.arms
-        );
-    }
 }
 
 impl CoordinatedJointOutputs for ArmOutputs<'_> {
@@ -150,43 +93,27 @@ impl CoordinatedJointOutputs for ArmOutputs<'_> {
     }
 
     fn command(&mut self, arm: usize) -> &mut TaskCommand {
-        self.check(arm);
+        check_arm_index(arm, self.arms);
         self.outputs.get_mut::<TaskCommand>(2 * arm)
     }
 
     fn joint_command(&mut self, arm: usize) -> &mut JointCommand {
-        self.check(arm);
+        check_arm_index(arm, self.arms);
         self.outputs.get_mut::<JointCommand>(2 * arm + 1)
     }
 }
 
 impl Node for JointCoordinatorNode {
-    fn kind(&self) -> &'static str {
-        self.module.kind()
-    }
-
-    fn start(&mut self, tick: &Tick) -> Result<(), ModuleError> {
-        self.module.start(tick)
-    }
-
-    fn stop(&mut self) -> Result<(), ModuleError> {
-        self.module.stop()
-    }
+    forward_lifecycle!();
 
     fn set_diagnostics(&mut self, diagnostics: Diagnostics) {
         self.module.set_diagnostics(diagnostics);
     }
 
     fn ports(&self) -> Ports {
-        let mut inputs = Vec::with_capacity(2 * self.arms.len());
+        let inputs = arm_inputs(&self.arms);
         let mut outputs = Vec::with_capacity(2 * self.arms.len() + 1);
         for (id, _) in &self.arms {
-            inputs.push(PortDecl::new::<PlantOutput>(CoordinatorNode::state_port(
-                id,
-            )));
-            inputs.push(PortDecl::new::<PoseJacobian>(
-                CoordinatorNode::kinematics_port(id),
-            ));
             outputs.push(PortDecl::new::<TaskCommand>(CoordinatorNode::command_port(
                 id,
             )));
@@ -233,7 +160,7 @@ impl Node for JointCoordinatorNode {
 /// without the command source and the resolver (the joint coordinator commands and resolves
 /// the arm).
 pub struct JointCoordinatedArm {
-    /// Arm id: unique in a run, non-empty, without `/`, not [`OBJECT_TAP`].
+    /// Arm id: unique in a run, non-empty, without `/`, not [`OBJECT_TAP`](crate::OBJECT_TAP).
     pub id: String,
     /// Number of joints; every joint vector the modules output must have this length.
     pub dof: usize,
@@ -288,36 +215,24 @@ impl JointCooperativeModules {
 
     /// Add the joint-coordinated graph to `graph`: per arm its kinematics and plant nodes
     /// (`<id>/kinematics`, `<id>/plant`) with the edges of the per-arm graph between them and
-    /// its [`ArmTap`] (its command is the coordinator's `<id>_command`, its joint command the
-    /// coordinator's `<id>_joint_command`; kinds: coordinator, coordinator, plant); then the
-    /// node `coordinator` (role [`Role::Coordinator`]), fed every arm's state over a feedback
-    /// edge and its kinematics in the same tick, writing each arm's joint command to its plant;
-    /// and the task tap [`OBJECT_TAP`] on its [`OBJECT_COMMAND`]. Run it with
-    /// [`Executive::from_graph`](crate::Executive::from_graph).
+    /// its [`ArmTap`](crate::ArmTap) (its command is the coordinator's `<id>_command`, its joint
+    /// command the coordinator's `<id>_joint_command`; kinds: coordinator, coordinator, plant);
+    /// then the node `coordinator` (role [`Role::Coordinator`](crate::Role::Coordinator)), fed
+    /// every arm's state over a feedback edge and its kinematics in the same tick, writing each
+    /// arm's joint command to its plant; and the task tap [`OBJECT_TAP`](crate::OBJECT_TAP) on
+    /// its [`OBJECT_COMMAND`]. Run it with [`Executive::from_graph`](crate::Executive::from_graph).
     ///
     /// Checks the arms as [`CooperativeModules::add_to`](crate::CooperativeModules::add_to)
-    /// does (at least one; ids unique, non-empty, without `/`, not [`OBJECT_TAP`]; dof > 0),
-    /// and that the coordinator was built for this number of arms ([`ExecError::Config`]).
+    /// does (at least one; ids unique, non-empty, without `/`, not
+    /// [`OBJECT_TAP`](crate::OBJECT_TAP); dof > 0), and that the coordinator was built for this
+    /// number of arms ([`ExecError::Config`]).
     pub fn add_to(self, graph: &mut GraphBuilder) -> Result<(), ExecError> {
         let JointCooperativeModules { coordinator, arms } = self;
-        let list: Vec<(&str, usize)> = arms.iter().map(|a| (a.id.as_str(), a.dof)).collect();
-        check_arms(&list)?;
-        if let Some(i) = arms.iter().position(|a| a.id == OBJECT_TAP) {
-            return Err(ExecError::Config {
-                field: format!("arms[{i}].id"),
-                reason: format!(
-                    "`{OBJECT_TAP}` names the coordinated object's task command in a \
-                     cooperative run, not an arm"
-                ),
-            });
-        }
         let node = JointCoordinatorNode::new(
             coordinator,
-            arms.iter().map(|a| (a.id.clone(), a.dof)).collect(),
+            wiring::coordinated_arms(arms.iter().map(|a| (a.id.clone(), a.dof)))?,
         )?;
-        let coordinator_kind = node.kind();
-        let coordinator_id = Role::Coordinator.as_str();
-        let at_coordinator = |name: String| PortRef::new(coordinator_id, name);
+        let coordinator = node.kind();
         for arm in arms {
             let JointCoordinatedArm {
                 id,
@@ -325,56 +240,10 @@ impl JointCooperativeModules {
                 kinematics,
                 plant,
             } = arm;
-            let kinds = [coordinator_kind, coordinator_kind, plant.kind()];
-            let node = |role| NodeInfo::of_arm(&id, role);
-            let port = |role: Role, name: &str| PortRef::new(format!("{id}/{role}"), name);
-            graph
-                .node(
-                    node(Role::Kinematics),
-                    Box::new(KinematicsNode {
-                        module: kinematics,
-                        dof,
-                    }),
-                )
-                .node(
-                    node(Role::Plant),
-                    Box::new(PlantNode { module: plant, dof }),
-                );
-            let state = port(Role::Plant, STATE);
-            let joint_command = at_coordinator(JointCoordinatorNode::joint_command_port(&id));
-            graph
-                .feedback(state.clone(), port(Role::Kinematics, STATE))
-                .feedback(
-                    state.clone(),
-                    at_coordinator(CoordinatorNode::state_port(&id)),
-                )
-                .edge(
-                    port(Role::Kinematics, KINEMATICS),
-                    at_coordinator(CoordinatorNode::kinematics_port(&id)),
-                )
-                .edge(joint_command.clone(), port(Role::Plant, JOINT_COMMAND))
-                .arm(ArmTap {
-                    id: id.clone(),
-                    dof,
-                    kinds,
-                    state,
-                    command: at_coordinator(CoordinatorNode::command_port(&id)),
-                    joint_command,
-                });
+            let control = Control::JointCoordinated { coordinator };
+            wiring::add_arm(graph, id, dof, kinematics, control, plant);
         }
-        graph
-            .node(
-                NodeInfo {
-                    id: coordinator_id.into(),
-                    arm: String::new(),
-                    role: Role::Coordinator,
-                },
-                Box::new(node),
-            )
-            .task_tap(TaskTap::new(
-                OBJECT_TAP,
-                at_coordinator(OBJECT_COMMAND.into()),
-            ));
+        wiring::add_coordinator(graph, Box::new(node));
         Ok(())
     }
 }

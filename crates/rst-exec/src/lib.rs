@@ -17,6 +17,7 @@ mod report;
 mod single;
 mod sink;
 mod threaded;
+mod wiring;
 
 pub use arm::{
     ArmModules, CommandNode, KinematicsNode, PlantNode, ResolverNode, JOINT_COMMAND, KINEMATICS,

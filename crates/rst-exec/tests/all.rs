@@ -10,4 +10,3 @@ mod exec;
 mod failures;
 mod graph;
 mod joint_coordinated;
-mod zz_dump;

@@ -22,7 +22,7 @@ fn arms(sleep: Option<u64>) -> Vec<ArmModules> {
         sleep_seed: sleep.map(|x| x * 100 + s),
         ..Behaviour::default()
     };
-    [("left", 7), ("right", 7), ("long", 30)]
+    PROBE_ARMS
         .into_iter()
         .enumerate()
         .map(|(i, (id, dof))| {
@@ -43,20 +43,10 @@ fn arms(sleep: Option<u64>) -> Vec<ArmModules> {
 }
 
 fn run(config: ExecConfig, sleep: Option<u64>, sink: &mut dyn CycleSink) -> RunReport {
-    let mut config = config;
-    config.alloc_probe = Some(rst_testkit::alloc::allocations);
-    Executive::new(config, arms(sleep))
+    Executive::new(with_alloc_probe(config), arms(sleep))
         .unwrap()
         .run(sink)
         .unwrap()
-}
-
-fn assert_no_allocations(report: &RunReport, stages: usize, ticks: u64) {
-    assert_eq!(report.allocations.len(), stages, "{:?}", report.allocations);
-    for s in &report.allocations {
-        assert_eq!(s.ticks_measured, ticks - 1, "{s:?}");
-        assert_eq!(s.allocations, 0, "stage {} allocated", s.stage);
-    }
 }
 
 #[test]
@@ -104,7 +94,7 @@ fn cooperative(sleep: Option<u64>) -> CooperativeModules {
         sleep_seed: sleep.map(|x| x * 100 + s),
         ..Behaviour::default()
     };
-    let arms = [("left", 7), ("right", 7), ("long", 30)]
+    let arms = PROBE_ARMS
         .into_iter()
         .enumerate()
         .map(|(i, (id, dof))| {
@@ -125,9 +115,7 @@ fn cooperative(sleep: Option<u64>) -> CooperativeModules {
 }
 
 fn run_cooperative(config: ExecConfig, sleep: Option<u64>, sink: &mut dyn CycleSink) -> RunReport {
-    let mut config = config;
-    config.alloc_probe = Some(rst_testkit::alloc::allocations);
-    Executive::cooperative(config, cooperative(sleep))
+    Executive::cooperative(with_alloc_probe(config), cooperative(sleep))
         .unwrap()
         .run(sink)
         .unwrap()
@@ -135,23 +123,8 @@ fn run_cooperative(config: ExecConfig, sleep: Option<u64>, sink: &mut dyn CycleS
 
 #[test]
 fn cooperative_graph_allocates_nothing_per_cycle_in_both_drivers() {
-    for (sleep, ticks) in [(None, 400), (Some(4), 150)] {
-        let mut sink = HashSink::new();
-        let report = run_cooperative(ExecConfig::new(1000.0, ticks), sleep, &mut sink);
-        assert_eq!(sink.cycles, ticks);
-        // driver + 3 arms x 3 nodes + the coordinator + sink
-        assert_no_allocations(&report, 12, ticks);
-        let report = run_cooperative(ExecConfig::new(1000.0, ticks), sleep, &mut NullSink);
-        assert_no_allocations(&report, 11, ticks);
-    }
-    let mut config = ExecConfig::new(1000.0, 500);
-    config.threads = Threads::Single;
-    let mut sink = HashSink::new();
-    let report = run_cooperative(config.clone(), None, &mut sink);
-    assert_eq!(sink.cycles, 500);
-    assert_no_allocations(&report, 1, 500);
-    let report = run_cooperative(config, None, &mut NullSink);
-    assert_no_allocations(&report, 1, 500);
+    // driver + 3 arms x 3 nodes + the coordinator + sink
+    assert_cooperative_graph_allocates_nothing(run_cooperative, 12);
 }
 
 /// The probe itself works: a module that allocates every step is caught.

@@ -8,21 +8,13 @@
 use crate::common;
 
 use common::*;
-use rst_core::{CommandStatus, ModuleError, TaskCommand};
+use rst_core::{CommandStatus, TaskCommand};
 use rst_exec::{
-    CaptureSink, CooperativeModules, CoordinatorNode, EndReason, ExecConfig, ExecError, Executive,
-    GraphBuilder, GraphError, PortRef, Role, TaskTap, Threads, OBJECT_COMMAND, OBJECT_TAP,
+    CaptureSink, CooperativeModules, CoordinatorNode, ExecError, Executive, GraphBuilder,
+    GraphError, PortRef, Role, TaskTap, Threads, OBJECT_COMMAND, OBJECT_TAP,
 };
 use std::sync::atomic::Ordering;
 use std::sync::{Arc, Mutex};
-
-const BOTH: [Threads; 2] = [Threads::Single, Threads::PerStage];
-
-fn config(threads: Threads, ticks: u64) -> ExecConfig {
-    let mut c = ExecConfig::new(100.0, ticks);
-    c.threads = threads;
-    c
-}
 
 /// Arms `left` (7 joints) and `right` (5 joints) commanded by `coordinator`.
 fn cooperative(coordinator: PullCoordinator, sleep: Option<u64>) -> CooperativeModules {
@@ -46,46 +38,18 @@ fn cooperative(coordinator: PullCoordinator, sleep: Option<u64>) -> CooperativeM
     )
 }
 
-/// Every bit of a captured run: the arms' cycles, then every cycle's task commands.
-fn bits(sink: &CaptureSink) -> Vec<u64> {
-    let mut v = cycle_bits(&sink.cycles);
-    for tasks in &sink.tasks {
-        for t in tasks {
-            v.extend(t.twist_por_in_base.iter().map(|x| x.to_bits()));
-            v.push(t.status as u64);
-            v.push(u64::from(t.goal_index));
-            v.push(t.position_error_m.to_bits());
-        }
-    }
-    v
-}
-
 fn run(threads: Threads, sleep: Option<u64>) -> CaptureSink {
     let exec = Executive::cooperative(
         config(threads, 40),
         cooperative(PullCoordinator::new(2), sleep),
     )
     .unwrap();
-    let mut sink = CaptureSink::new();
-    let report = exec.run(&mut sink).unwrap();
-    assert_eq!(report.ticks_run, 40);
-    assert_eq!(sink.cycles.len(), 40);
-    sink
+    run_captured(exec, 40)
 }
 
 #[test]
 fn a_cooperative_graph_runs_bit_identically_in_both_drivers() {
-    let single = run(Threads::Single, None);
-    let reference = bits(&single);
-    for threads in BOTH {
-        for sleep in [None, Some(1), Some(2)] {
-            let other = run(threads, sleep);
-            assert!(
-                bits(&other) == reference,
-                "{threads:?} with sleeps {sleep:?} differs from the single-threaded run"
-            );
-        }
-    }
+    let single = assert_bit_identical_in_both_drivers(run);
     // each arm's command depends on the other arm's POR
     let first = &single.cycles[1].1;
     assert!(first[0].command.twist_por_in_base.norm() > 1e-6);
@@ -131,14 +95,7 @@ fn the_cooperative_graph_has_its_nodes_taps_and_report() {
         report.arms[0].kinds,
         ["test_pull", "mock_resolver", "mock_plant"]
     );
-    let timing = report
-        .timing
-        .modules
-        .iter()
-        .find(|m| m.role == Role::Coordinator)
-        .unwrap();
-    assert_eq!((timing.arm.as_str(), timing.kind), ("", "test_pull"));
-    assert_eq!(timing.step.count, 5);
+    assert_coordinator_timing(&report, "test_pull", 5);
     let text = report.timing.to_string();
     assert!(
         text.lines().any(|l| l.starts_with("coordinator ")),
@@ -203,37 +160,14 @@ fn a_bound_exceeded_stops_the_run_in_both_drivers_as_that_error() {
                 .unwrap();
             let mut sink = CaptureSink::new();
             let outcome = exec.execute(&mut sink);
-            let error = outcome.error.expect("the run fails");
-            match &error {
-                ExecError::Module {
-                    id,
-                    tick,
-                    source: ModuleError::BoundExceeded { kind, message },
-                } => {
-                    assert_eq!((id.as_str(), *tick, *kind), ("coordinator", 5, "test_pull"));
-                    assert!(message.contains("tick 5"), "{message}");
-                }
-                other => panic!("{threads:?}: {other:?}"),
-            }
-            assert!(matches!(
-                error.module_error(),
-                Some(ModuleError::BoundExceeded { .. })
-            ));
+            let error =
+                assert_stopped_by_bound_at_tick_5(&outcome, &sink, &calls, "test_pull", threads);
             assert_eq!(
                 error.to_string(),
                 "coordinator failed at tick 5: test_pull: arm 1 drifted beyond the grasp \
                  tolerance at tick 5"
             );
-            // ticks 0..5 completed and were recorded, with their object commands
-            assert_eq!(outcome.report.ticks_run, 5);
-            assert!(matches!(outcome.report.end, EndReason::Failed { .. }));
-            assert_eq!(sink.finish_calls, 1);
             assert_eq!(sink.report.as_ref(), Some(&outcome.report));
-            assert_eq!(sink.cycles.len(), 5, "{threads:?}");
-            assert_eq!(sink.tasks.len(), 5, "{threads:?}");
-            assert_eq!(sink.tasks[4][0].goal_index, 4);
-            let (starts, stops, steps) = calls.get();
-            assert_eq!((starts, stops, steps), (1, 1, 6), "{threads:?}");
         }
     }
     // other errors are not module errors
@@ -265,40 +199,18 @@ fn a_coordinator_built_for_another_number_of_arms_is_refused() {
 
 #[test]
 fn cooperative_arms_are_checked_like_the_per_arm_graph() {
-    let field_of = |modules: CooperativeModules| match Executive::cooperative(
-        config(Threads::Single, 5),
-        modules,
-    ) {
-        Err(ExecError::Config { field, reason }) => (field, reason),
-        other => panic!("{other:?}"),
-    };
-    let none = CooperativeModules::new(Box::new(PullCoordinator::new(0)), vec![]);
-    assert_eq!(field_of(none).0, "arms");
-    let twice = CooperativeModules::new(
-        Box::new(PullCoordinator::new(2)),
-        vec![
-            coordinated_arm("a", 3, 1.0, ArmSpec::default()),
-            coordinated_arm("a", 3, 1.0, ArmSpec::default()),
-        ],
-    );
-    let (field, reason) = field_of(twice);
-    assert_eq!(field, "arms[1].id");
-    assert_eq!(reason, "two arms are named `a`");
-    let no_joints = CooperativeModules::new(
-        Box::new(PullCoordinator::new(1)),
-        vec![coordinated_arm("a", 0, 1.0, ArmSpec::default())],
-    );
-    assert_eq!(field_of(no_joints).0, "arms[0].dof");
-    let object = CooperativeModules::new(
-        Box::new(PullCoordinator::new(2)),
-        vec![
-            coordinated_arm("a", 3, 1.0, ArmSpec::default()),
-            coordinated_arm(OBJECT_TAP, 3, 1.0, ArmSpec::default()),
-        ],
-    );
-    let (field, reason) = field_of(object);
-    assert_eq!(field, "arms[1].id");
-    assert!(reason.contains("`object`"), "{reason}");
+    assert_cooperative_arms_checked(|coordinator_arms, arms| {
+        let modules = CooperativeModules::new(
+            Box::new(PullCoordinator::new(coordinator_arms)),
+            arms.iter()
+                .map(|&(id, dof)| coordinated_arm(id, dof, 1.0, ArmSpec::default()))
+                .collect(),
+        );
+        match Executive::cooperative(config(Threads::Single, 5), modules) {
+            Err(ExecError::Config { field, reason }) => (field, reason),
+            other => panic!("{other:?}"),
+        }
+    });
 }
 
 /// The cooperative graph plus `tap`, built.

@@ -8,19 +8,13 @@ use crate::common;
 
 use common::*;
 use rst_exec::{
-    ArmModules, CaptureSink, EndReason, ExecConfig, ExecError, Executive, NullSink, RunReport,
-    SinkPhase, Threads,
+    ArmModules, CaptureSink, EndReason, ExecError, Executive, NullSink, RunReport, SinkPhase,
+    Threads,
 };
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
 const BOTH: [Threads; 2] = [Threads::PerStage, Threads::Single];
-
-fn config(threads: Threads, ticks: u64) -> ExecConfig {
-    let mut c = ExecConfig::new(100.0, ticks);
-    c.threads = threads;
-    c
-}
 
 /// Two arms `a` and `b`; `b`'s modules get the given behaviours. Returns the arms and every
 /// module's counters.

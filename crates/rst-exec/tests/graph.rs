@@ -12,8 +12,6 @@ use rst_exec::{
     Role, Threads,
 };
 
-const BOTH: [Threads; 2] = [Threads::Single, Threads::PerStage];
-
 /// A test message that no role uses.
 #[derive(Clone, Debug, PartialEq)]
 struct Scalar(f64);

@@ -16,20 +16,11 @@ use rst_core::{
     JointVec, Module, ModuleError, TaskCommand, Tick,
 };
 use rst_exec::{
-    ArmModules, CaptureSink, CycleSink, EndReason, ExecConfig, ExecError, Executive, GraphBuilder,
+    ArmModules, CaptureSink, CycleSink, ExecConfig, ExecError, Executive, GraphBuilder,
     JointCooperativeModules, JointCoordinatedArm, JointCoordinatorNode, NullSink, PortRef, Role,
     RunReport, Threads, OBJECT_COMMAND, OBJECT_TAP,
 };
-use std::sync::atomic::Ordering;
 use std::sync::{Arc, Mutex};
-
-const BOTH: [Threads; 2] = [Threads::Single, Threads::PerStage];
-
-fn config(threads: Threads, ticks: u64) -> ExecConfig {
-    let mut c = ExecConfig::new(100.0, ticks);
-    c.threads = threads;
-    c
-}
 
 /// Test joint coordinator: each arm's joint rates pull its POR toward the next arm's
 /// (`gain * (p_next - p_self)` on joint `j`'s axis `j % 3`, plus terms of time and the arm's own
@@ -58,19 +49,7 @@ impl JointPull {
     }
 }
 
-impl Module for JointPull {
-    fn kind(&self) -> &'static str {
-        "test_joint"
-    }
-    fn start(&mut self, _tick: &Tick) -> Result<(), ModuleError> {
-        self.calls.starts.fetch_add(1, Ordering::SeqCst);
-        Ok(())
-    }
-    fn stop(&mut self) -> Result<(), ModuleError> {
-        self.calls.stops.fetch_add(1, Ordering::SeqCst);
-        Ok(())
-    }
-}
+counted_module!(JointPull, "test_joint");
 
 impl JointCoordinator for JointPull {
     fn arms(&self) -> usize {
@@ -88,26 +67,12 @@ impl JointCoordinator for JointPull {
         object: &mut TaskCommand,
         out: &mut dyn CoordinatedJointOutputs,
     ) -> Result<(), ModuleError> {
-        self.calls.steps.fetch_add(1, Ordering::SeqCst);
-        if self.bound_at == Some(tick.index) {
-            return Err(ModuleError::BoundExceeded {
-                kind: "test_joint",
-                message: format!(
-                    "arm 1 drifted beyond the grasp tolerance at tick {}",
-                    tick.index
-                ),
-            });
-        }
+        coordinator_step(self.kind(), &self.calls, self.bound_at, tick)?;
         let n = input.arms();
         assert_eq!(n, out.arms());
         object.twist_por_in_base.fill(0.0);
         for a in 0..n {
-            let own = input.kinematics(a).base_from_por.translation.vector;
-            let next = input
-                .kinematics((a + 1) % n)
-                .base_from_por
-                .translation
-                .vector;
+            let (own, next) = own_and_next_por(input, a);
             let q = &input.state(a).sensed.q;
             let jc = out.joint_command(a);
             jc.diagnostics.reset();
@@ -177,41 +142,14 @@ fn executive(config: ExecConfig, modules: JointCooperativeModules) -> Executive 
     Executive::from_graph(config, graph).unwrap()
 }
 
-/// Every bit of a captured run: the arms' cycles, then every cycle's task commands.
-fn bits(sink: &CaptureSink) -> Vec<u64> {
-    let mut v = cycle_bits(&sink.cycles);
-    for tasks in &sink.tasks {
-        for t in tasks {
-            v.extend(t.twist_por_in_base.iter().map(|x| x.to_bits()));
-            v.push(t.status as u64);
-            v.push(u64::from(t.goal_index));
-        }
-    }
-    v
-}
-
 fn run(threads: Threads, sleep: Option<u64>) -> CaptureSink {
     let exec = executive(config(threads, 40), modules(JointPull::new(2), sleep));
-    let mut sink = CaptureSink::new();
-    let report = exec.run(&mut sink).unwrap();
-    assert_eq!(report.ticks_run, 40);
-    assert_eq!(sink.cycles.len(), 40);
-    sink
+    run_captured(exec, 40)
 }
 
 #[test]
 fn a_joint_coordinated_graph_runs_bit_identically_in_both_drivers() {
-    let single = run(Threads::Single, None);
-    let reference = bits(&single);
-    for threads in BOTH {
-        for sleep in [None, Some(1), Some(2)] {
-            let other = run(threads, sleep);
-            assert!(
-                bits(&other) == reference,
-                "{threads:?} with sleeps {sleep:?} differs from the single-threaded run"
-            );
-        }
-    }
+    let single = assert_bit_identical_in_both_drivers(run);
     // each arm's joint command depends on the other arm's POR, and its plant executes it
     let dt = 0.01;
     for k in 0..39 {
@@ -274,14 +212,7 @@ fn the_joint_coordinated_graph_has_its_nodes_taps_and_report() {
         report.arms[1].kinds,
         ["test_joint", "test_joint", "mock_plant"]
     );
-    let timing = report
-        .timing
-        .modules
-        .iter()
-        .find(|m| m.role == Role::Coordinator)
-        .unwrap();
-    assert_eq!((timing.arm.as_str(), timing.kind), ("", "test_joint"));
-    assert_eq!(timing.step.count, 5);
+    assert_coordinator_timing(&report, "test_joint", 5);
     assert!(!report
         .timing
         .modules
@@ -345,32 +276,7 @@ fn a_bound_exceeded_stops_the_joint_coordinated_run_in_both_drivers() {
             let exec = executive(config(threads, 20), modules(coordinator, sleep));
             let mut sink = CaptureSink::new();
             let outcome = exec.execute(&mut sink);
-            let error = outcome.error.expect("the run fails");
-            match &error {
-                ExecError::Module {
-                    id,
-                    tick,
-                    source: ModuleError::BoundExceeded { kind, message },
-                } => {
-                    assert_eq!(
-                        (id.as_str(), *tick, *kind),
-                        ("coordinator", 5, "test_joint")
-                    );
-                    assert!(message.contains("tick 5"), "{message}");
-                }
-                other => panic!("{threads:?}: {other:?}"),
-            }
-            assert!(matches!(
-                error.module_error(),
-                Some(ModuleError::BoundExceeded { .. })
-            ));
-            assert_eq!(outcome.report.ticks_run, 5);
-            assert!(matches!(outcome.report.end, EndReason::Failed { .. }));
-            assert_eq!(sink.finish_calls, 1);
-            assert_eq!(sink.cycles.len(), 5, "{threads:?}");
-            assert_eq!(sink.tasks.len(), 5, "{threads:?}");
-            assert_eq!(sink.tasks[4][0].goal_index, 4);
-            assert_eq!(calls.get(), (1, 1, 6), "{threads:?}");
+            assert_stopped_by_bound_at_tick_5(&outcome, &sink, &calls, "test_joint", threads);
         }
     }
 }
@@ -429,44 +335,16 @@ fn joint_coordinated_arms_and_coordinators_are_checked() {
         reason,
         "the `test_joint` coordinator is built for 3 arms, but the run has 2 (`a`, `b`)"
     );
-    let none = JointCooperativeModules::new(Box::new(JointPull::new(0)), vec![]);
-    assert_eq!(config_error(none).0, "arms");
-    let twice = JointCooperativeModules::new(
-        Box::new(JointPull::new(2)),
-        vec![
-            joint_arm("a", 3, 1.0, ArmSpec::default()),
-            joint_arm("a", 3, 1.0, ArmSpec::default()),
-        ],
-    );
-    assert_eq!(
-        config_error(twice),
-        ("arms[1].id".into(), "two arms are named `a`".into())
-    );
-    let no_joints = JointCooperativeModules::new(
-        Box::new(JointPull::new(1)),
-        vec![joint_arm("a", 0, 1.0, ArmSpec::default())],
-    );
-    assert_eq!(config_error(no_joints).0, "arms[0].dof");
-    let object = JointCooperativeModules::new(
-        Box::new(JointPull::new(2)),
-        vec![
-            joint_arm("a", 3, 1.0, ArmSpec::default()),
-            joint_arm(OBJECT_TAP, 3, 1.0, ArmSpec::default()),
-        ],
-    );
-    let (field, reason) = config_error(object);
-    assert_eq!(field, "arms[1].id");
-    assert!(reason.contains("`object`"), "{reason}");
+    assert_cooperative_arms_checked(|coordinator_arms, arms| {
+        config_error(JointCooperativeModules::new(
+            Box::new(JointPull::new(coordinator_arms)),
+            arms.iter()
+                .map(|&(id, dof)| joint_arm(id, dof, 1.0, ArmSpec::default()))
+                .collect(),
+        ))
+    });
     let e = JointCoordinatorNode::new(Box::new(JointPull::new(1)), vec![]).unwrap_err();
     assert!(e.to_string().contains("(none)"), "{e}");
-}
-
-fn assert_no_allocations(report: &RunReport, stages: usize, ticks: u64) {
-    assert_eq!(report.allocations.len(), stages, "{:?}", report.allocations);
-    for s in &report.allocations {
-        assert_eq!(s.ticks_measured, ticks - 1, "{s:?}");
-        assert_eq!(s.allocations, 0, "stage {} allocated", s.stage);
-    }
 }
 
 /// Three arms (7, 7 and 30 joints), the coordinator and the sink: allocation-free per cycle.
@@ -475,8 +353,6 @@ fn run_allocation_probe(
     sleep: Option<u64>,
     sink: &mut dyn CycleSink,
 ) -> RunReport {
-    let mut config = config;
-    config.alloc_probe = Some(rst_testkit::alloc::allocations);
     let spec = |s: u64| ArmSpec {
         plant: Behaviour {
             sleep_seed: sleep.map(|x| x * 100 + s),
@@ -484,13 +360,13 @@ fn run_allocation_probe(
         },
         ..ArmSpec::default()
     };
-    let arms = [("left", 7), ("right", 7), ("long", 30)]
+    let arms = PROBE_ARMS
         .into_iter()
         .enumerate()
         .map(|(i, (id, dof))| joint_arm(id, dof, 1.0, spec(i as u64)))
         .collect();
     executive(
-        config,
+        with_alloc_probe(config),
         JointCooperativeModules::new(Box::new(JointPull::new(3)), arms),
     )
     .run(sink)
@@ -499,21 +375,6 @@ fn run_allocation_probe(
 
 #[test]
 fn joint_coordinated_graph_allocates_nothing_per_cycle_in_both_drivers() {
-    for (sleep, ticks) in [(None, 400), (Some(4), 150)] {
-        let mut sink = HashSink::new();
-        let report = run_allocation_probe(ExecConfig::new(1000.0, ticks), sleep, &mut sink);
-        assert_eq!(sink.cycles, ticks);
-        // driver + 3 arms x 2 nodes + the coordinator + sink
-        assert_no_allocations(&report, 9, ticks);
-        let report = run_allocation_probe(ExecConfig::new(1000.0, ticks), sleep, &mut NullSink);
-        assert_no_allocations(&report, 8, ticks);
-    }
-    let mut config = ExecConfig::new(1000.0, 500);
-    config.threads = Threads::Single;
-    let mut sink = HashSink::new();
-    let report = run_allocation_probe(config.clone(), None, &mut sink);
-    assert_eq!(sink.cycles, 500);
-    assert_no_allocations(&report, 1, 500);
-    let report = run_allocation_probe(config, None, &mut NullSink);
-    assert_no_allocations(&report, 1, 500);
+    // driver + 3 arms x 2 nodes + the coordinator + sink
+    assert_cooperative_graph_allocates_nothing(run_allocation_probe, 9);
 }

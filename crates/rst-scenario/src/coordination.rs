@@ -375,6 +375,11 @@ pub(crate) fn check(
                 {
                     at(format!("coordination.form.{field}"), reason)
                 }
+                BuildError::Module(rst_core::ModuleError::InvalidParam { field, reason })
+                    if field == "arms" =>
+                {
+                    at("coordination.arms", reason)
+                }
                 e => build_error("coordination.command", e),
             })?;
         }

@@ -8,7 +8,10 @@ use rst_core::{
     JointCommand, JointFlags, JointState, JointVec, Module, ModuleError, Plant, PlantOutput,
     PoseJacobian, Reasons, Resolver, ResolverInput, StateKinematics, TaskCommand, Tick,
 };
-use rst_exec::{ArmModules, CoordinatedArm, CycleSink, RunReport, SinkError};
+use rst_exec::{
+    ArmModules, CaptureSink, CoordinatedArm, CycleSink, EndReason, ExecConfig, ExecError,
+    Executive, NullSink, Role, RunOutcome, RunReport, SinkError, Threads,
+};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
@@ -456,18 +459,62 @@ impl PullCoordinator {
     }
 }
 
-impl Module for PullCoordinator {
-    fn kind(&self) -> &'static str {
-        "test_pull"
+/// `impl Module` for a test coordinator `$ty` of kind `$kind` whose field `calls: Arc<Calls>`
+/// counts its starts and stops (its `step` counts its steps, see [`coordinator_step`]).
+macro_rules! counted_module {
+    ($ty:ty, $kind:literal) => {
+        impl rst_core::Module for $ty {
+            fn kind(&self) -> &'static str {
+                $kind
+            }
+            fn start(&mut self, _tick: &rst_core::Tick) -> Result<(), rst_core::ModuleError> {
+                self.calls
+                    .starts
+                    .fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+                Ok(())
+            }
+            fn stop(&mut self) -> Result<(), rst_core::ModuleError> {
+                self.calls
+                    .stops
+                    .fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+                Ok(())
+            }
+        }
+    };
+}
+#[allow(unused_imports)] // the realtime tests have no coordinator
+pub(crate) use counted_module;
+
+counted_module!(PullCoordinator, "test_pull");
+
+/// The start of a test coordinator's step of `tick`: count the step in `calls`, and at tick
+/// `bound_at` fail it as a coordinator whose arm left the grasp (`ModuleError::BoundExceeded`
+/// of `kind`, naming the tick).
+pub fn coordinator_step(
+    kind: &'static str,
+    calls: &Calls,
+    bound_at: Option<u64>,
+    tick: &Tick,
+) -> Result<(), ModuleError> {
+    calls.steps.fetch_add(1, Ordering::SeqCst);
+    if bound_at == Some(tick.index) {
+        return Err(ModuleError::BoundExceeded {
+            kind,
+            message: format!(
+                "arm 1 drifted beyond the grasp tolerance at tick {}",
+                tick.index
+            ),
+        });
     }
-    fn start(&mut self, _tick: &Tick) -> Result<(), ModuleError> {
-        self.calls.starts.fetch_add(1, Ordering::SeqCst);
-        Ok(())
-    }
-    fn stop(&mut self) -> Result<(), ModuleError> {
-        self.calls.stops.fetch_add(1, Ordering::SeqCst);
-        Ok(())
-    }
+    Ok(())
+}
+
+/// The POR positions (in base) of arm `a` and of the next arm (in a ring) that a test
+/// coordinator pulls arm `a` toward.
+pub fn own_and_next_por(input: &dyn CoordinatedInputs, a: usize) -> ([f64; 3], [f64; 3]) {
+    let n = input.arms();
+    let p = |a: usize| input.kinematics(a).base_from_por.translation.vector.into();
+    (p(a), p((a + 1) % n))
 }
 
 impl Coordinator for PullCoordinator {
@@ -482,26 +529,12 @@ impl Coordinator for PullCoordinator {
         object: &mut TaskCommand,
         out: &mut dyn CoordinatedOutputs,
     ) -> Result<(), ModuleError> {
-        self.calls.steps.fetch_add(1, Ordering::SeqCst);
-        if self.bound_at == Some(tick.index) {
-            return Err(ModuleError::BoundExceeded {
-                kind: "test_pull",
-                message: format!(
-                    "arm 1 drifted beyond the grasp tolerance at tick {}",
-                    tick.index
-                ),
-            });
-        }
+        coordinator_step(self.kind(), &self.calls, self.bound_at, tick)?;
         let n = input.arms();
         assert_eq!(n, out.arms());
         object.twist_por_in_base.fill(0.0);
         for a in 0..n {
-            let own = input.kinematics(a).base_from_por.translation.vector;
-            let next = input
-                .kinematics((a + 1) % n)
-                .base_from_por
-                .translation
-                .vector;
+            let (own, next) = own_and_next_por(input, a);
             let q = input.state(a).sensed.q.sum();
             let cmd = out.command(a);
             for r in 0..3 {
@@ -718,4 +751,171 @@ pub fn cycle_bits(cycles: &[(Tick, Vec<ArmCycle>)]) -> Vec<u64> {
         }
     }
     v
+}
+
+/// Both drivers, the single-threaded one first.
+pub const BOTH: [Threads; 2] = [Threads::Single, Threads::PerStage];
+
+/// A run of `ticks` ticks at 100 Hz with `threads`.
+pub fn config(threads: Threads, ticks: u64) -> ExecConfig {
+    let mut c = ExecConfig::new(100.0, ticks);
+    c.threads = threads;
+    c
+}
+
+/// Every bit of a captured run: the arms' cycles, then every cycle's task commands.
+pub fn capture_bits(sink: &CaptureSink) -> Vec<u64> {
+    let mut v = cycle_bits(&sink.cycles);
+    for tasks in &sink.tasks {
+        for t in tasks {
+            v.extend(t.twist_por_in_base.iter().map(|x| x.to_bits()));
+            v.push(t.status as u64);
+            v.push(u64::from(t.goal_index));
+            v.push(t.position_error_m.to_bits());
+        }
+    }
+    v
+}
+
+/// Run `exec` into a capture sink; it must run and record all its `ticks` ticks.
+pub fn run_captured(exec: Executive, ticks: u64) -> CaptureSink {
+    let mut sink = CaptureSink::new();
+    let report = exec.run(&mut sink).unwrap();
+    assert_eq!(report.ticks_run, ticks);
+    assert_eq!(sink.cycles.len(), ticks as usize);
+    sink
+}
+
+/// `run(threads, sleep_seed)` captures one run of a graph. Every run, in both drivers, without
+/// and with random sleeps, must be bit-identical to the single-threaded run without sleeps,
+/// which is returned.
+pub fn assert_bit_identical_in_both_drivers(
+    run: impl Fn(Threads, Option<u64>) -> CaptureSink,
+) -> CaptureSink {
+    let single = run(Threads::Single, None);
+    let reference = capture_bits(&single);
+    for threads in BOTH {
+        for sleep in [None, Some(1), Some(2)] {
+            let other = run(threads, sleep);
+            assert!(
+                capture_bits(&other) == reference,
+                "{threads:?} with sleeps {sleep:?} differs from the single-threaded run"
+            );
+        }
+    }
+    single
+}
+
+/// The run of `outcome` (into `sink`, with `threads`) was stopped by its coordinator of kind
+/// `kind` (lifecycle counters `calls`) returning `ModuleError::BoundExceeded` at tick 5 (see
+/// [`coordinator_step`]): the error names node `coordinator`, the tick and the kind, and stays
+/// that variant; ticks 0..5 completed and were recorded, with their object commands; the sink
+/// finished once; the coordinator started, stepped 6 times and stopped. Returns the error.
+pub fn assert_stopped_by_bound_at_tick_5<'o>(
+    outcome: &'o RunOutcome,
+    sink: &CaptureSink,
+    calls: &Calls,
+    kind: &str,
+    threads: Threads,
+) -> &'o ExecError {
+    let error = outcome.error.as_ref().expect("the run fails");
+    match error {
+        ExecError::Module {
+            id,
+            tick,
+            source: ModuleError::BoundExceeded { kind: k, message },
+        } => {
+            assert_eq!((id.as_str(), *tick, *k), ("coordinator", 5, kind));
+            assert!(message.contains("tick 5"), "{message}");
+        }
+        other => panic!("{threads:?}: {other:?}"),
+    }
+    assert!(matches!(
+        error.module_error(),
+        Some(ModuleError::BoundExceeded { .. })
+    ));
+    assert_eq!(outcome.report.ticks_run, 5);
+    assert!(matches!(outcome.report.end, EndReason::Failed { .. }));
+    assert_eq!(sink.finish_calls, 1);
+    assert_eq!(sink.cycles.len(), 5, "{threads:?}");
+    assert_eq!(sink.tasks.len(), 5, "{threads:?}");
+    assert_eq!(sink.tasks[4][0].goal_index, 4);
+    assert_eq!(calls.get(), (1, 1, 6), "{threads:?}");
+    error
+}
+
+/// The timing of `report` has the coordinator's: of no arm, of kind `kind`, `steps` steps.
+pub fn assert_coordinator_timing(report: &RunReport, kind: &str, steps: u64) {
+    let timing = report
+        .timing
+        .modules
+        .iter()
+        .find(|m| m.role == Role::Coordinator)
+        .unwrap();
+    assert_eq!((timing.arm.as_str(), timing.kind), ("", kind));
+    assert_eq!(timing.step.count, steps);
+}
+
+/// `config_error(coordinator_arms, arms)` builds a cooperative graph of a coordinator built
+/// for `coordinator_arms` arms and mock arms `(id, dof)`, and returns the field and reason of
+/// its `ExecError::Config`. The arms are checked as a per-arm run's: at least one, ids unique,
+/// dof > 0; and none may be named `OBJECT_TAP`.
+pub fn assert_cooperative_arms_checked(
+    config_error: impl Fn(usize, &[(&str, usize)]) -> (String, String),
+) {
+    assert_eq!(config_error(0, &[]).0, "arms");
+    assert_eq!(
+        config_error(2, &[("a", 3), ("a", 3)]),
+        ("arms[1].id".into(), "two arms are named `a`".into())
+    );
+    assert_eq!(config_error(1, &[("a", 0)]).0, "arms[0].dof");
+    let (field, reason) = config_error(2, &[("a", 3), (rst_exec::OBJECT_TAP, 3)]);
+    assert_eq!(field, "arms[1].id");
+    assert!(reason.contains("`object`"), "{reason}");
+}
+
+/// `config` with the allocation probe of rst-testkit's counting allocator (the binary's
+/// global allocator, `alloc.rs`).
+pub fn with_alloc_probe(config: ExecConfig) -> ExecConfig {
+    ExecConfig {
+        alloc_probe: Some(rst_testkit::alloc::allocations),
+        ..config
+    }
+}
+
+/// Every stage of `report` (`stages` of them) measured `ticks - 1` ticks without allocating.
+pub fn assert_no_allocations(report: &RunReport, stages: usize, ticks: u64) {
+    assert_eq!(report.allocations.len(), stages, "{:?}", report.allocations);
+    for s in &report.allocations {
+        assert_eq!(s.ticks_measured, ticks - 1, "{s:?}");
+        assert_eq!(s.allocations, 0, "stage {} allocated", s.stage);
+    }
+}
+
+/// The arms of the allocation tests: `(id, dof)`.
+pub const PROBE_ARMS: [(&str, usize); 3] = [("left", 7), ("right", 7), ("long", 30)];
+
+/// `run(config, sleep_seed, sink)` runs a cooperative graph of `stages` stages per stage (the
+/// driver, the nodes and the sink) with the allocation probe: no stage allocates per cycle in
+/// both drivers, with and without random sleeps, with and without a recording sink.
+pub fn assert_cooperative_graph_allocates_nothing(
+    run: impl Fn(ExecConfig, Option<u64>, &mut dyn CycleSink) -> RunReport,
+    stages: usize,
+) {
+    for (sleep, ticks) in [(None, 400), (Some(4), 150)] {
+        let mut sink = HashSink::new();
+        let report = run(ExecConfig::new(1000.0, ticks), sleep, &mut sink);
+        assert_eq!(sink.cycles, ticks);
+        assert_no_allocations(&report, stages, ticks);
+        let report = run(ExecConfig::new(1000.0, ticks), sleep, &mut NullSink);
+        assert_no_allocations(&report, stages - 1, ticks);
+    }
+    let mut config = ExecConfig::new(1000.0, 500);
+    config.threads = Threads::Single;
+    let mut sink = HashSink::new();
+    let report = run(config.clone(), None, &mut sink);
+    assert_eq!(sink.cycles, 500);
+    assert_no_allocations(&report, 1, 500);
+    let report = run(config, None, &mut NullSink);
+    assert_no_allocations(&report, 1, 500);
 }
