@@ -16,80 +16,20 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::{DVector, Isometry3, Vector3};
+use rst_coordinate::testing::{Arms, ObjectSource, Outs, TwoArms};
 use rst_coordinate::{Cooperative, CooperativeJoint, CoordinatedArm, JointParams, Params};
 use rst_core::{
-    CommandSource, CommandStatus, CoordinatedInputs, CoordinatedJointOutputs, CoordinatedOutputs,
-    Coordinator, Diagnostics, JointCommand, JointCoordinator, JointState, Module, ModuleError,
-    PlantOutput, PoseJacobian, Resolver, ResolverInput, TaskCommand, Tick, Twist,
+    Coordinator, Diagnostics, JointCommand, JointCoordinator, Resolver, ResolverInput, TaskCommand,
+    Tick, Twist,
 };
 use rst_resolve::Whitney;
 use std::hint::black_box;
 
 /// The object's command source: a constant twist in `world`.
-struct Constant;
-
-impl Module for Constant {
-    fn kind(&self) -> &'static str {
-        "constant"
-    }
-}
-
-impl CommandSource for Constant {
-    fn step(
-        &mut self,
-        _tick: &Tick,
-        _sensed: &JointState,
-        kinematics: &PoseJacobian,
-        out: &mut TaskCommand,
-    ) -> Result<(), ModuleError> {
-        out.twist_por_in_base = Twist::new(0.02, -0.01, 0.015, 0.02, 0.01, -0.02);
-        out.status = CommandStatus::Cruise;
-        out.goal_in_base = Some(kinematics.base_from_por);
-        Ok(())
-    }
-}
-
-struct Arms {
-    states: Vec<PlantOutput>,
-    kinematics: Vec<PoseJacobian>,
-}
-
-impl CoordinatedInputs for Arms {
-    fn arms(&self) -> usize {
-        self.states.len()
-    }
-    fn state(&self, arm: usize) -> &PlantOutput {
-        &self.states[arm]
-    }
-    fn kinematics(&self, arm: usize) -> &PoseJacobian {
-        &self.kinematics[arm]
-    }
-}
-
-struct Outs {
-    commands: Vec<TaskCommand>,
-    joints: Vec<JointCommand>,
-}
-
-impl CoordinatedOutputs for Outs {
-    fn arms(&self) -> usize {
-        self.commands.len()
-    }
-    fn command(&mut self, arm: usize) -> &mut TaskCommand {
-        &mut self.commands[arm]
-    }
-}
-
-impl CoordinatedJointOutputs for Outs {
-    fn arms(&self) -> usize {
-        self.commands.len()
-    }
-    fn command(&mut self, arm: usize) -> &mut TaskCommand {
-        &mut self.commands[arm]
-    }
-    fn joint_command(&mut self, arm: usize) -> &mut JointCommand {
-        &mut self.joints[arm]
-    }
+fn constant() -> Box<ObjectSource> {
+    Box::new(ObjectSource::constant(Twist::new(
+        0.02, -0.01, 0.015, 0.02, 0.01, -0.02,
+    )))
 }
 
 /// Two K-1607 arms facing each other at their center pose, holding an object between their
@@ -108,22 +48,14 @@ fn setup() -> Setup {
         Isometry3::new(Vector3::new(0.0, -0.7, 0.0), Vector3::new(0.0, 0.0, 1.5)),
     ];
     let center = DVector::from_vec(rst_testkit::k1607_center_q());
-    let por: Vec<Isometry3<f64>> = bases
-        .iter()
-        .map(|b| b * rst_testkit::pose_jacobian(&arm, &center).base_from_por)
-        .collect();
-    let object = Isometry3::from_parts(
-        ((por[0].translation.vector + por[1].translation.vector) / 2.0).into(),
-        por[0].rotation,
-    );
-    let arms = (0..2)
-        .map(|i| CoordinatedArm {
-            id: format!("arm{}", i + 1),
-            dof: arm.dof(),
-            world_from_base: bases[i],
-            object_from_grasp: object.inverse() * por[i],
-        })
-        .collect();
+    let arms = TwoArms::holding(
+        ["arm1", "arm2"],
+        [&arm, &arm],
+        bases,
+        [center.as_slice(), center.as_slice()],
+        Isometry3::identity(),
+    )
+    .arms();
     let offsets = rst_testkit::resolver_suite::sample_poses(&arm, 128, 11);
     let cycles = (0..64)
         .map(|k| {
@@ -133,13 +65,7 @@ fn setup() -> Setup {
                     DVector::from_fn(7, |j, _| center[j] + 0.02 * d[j].sin())
                 })
                 .collect();
-            Arms {
-                states: q.iter().map(PlantOutput::at_rest).collect(),
-                kinematics: q
-                    .iter()
-                    .map(|q| rst_testkit::pose_jacobian(&arm, q))
-                    .collect(),
-            }
+            Arms::at_rest(&[&arm, &arm], &q)
         })
         .collect();
     // wide bounds: every cycle runs to its end
@@ -156,22 +82,14 @@ fn setup() -> Setup {
     }
 }
 
-fn outs() -> Outs {
-    Outs {
-        commands: vec![TaskCommand::default(); 2],
-        joints: vec![JointCommand::zeros(7); 2],
-    }
-}
-
 fn coordinate(c: &mut Criterion) {
     let s = setup();
     let tick = Tick::new(1, 0.01);
     let mut group = c.benchmark_group("coordinate");
     let mut object = TaskCommand::default();
-    let mut out = outs();
+    let mut out = Outs::new(&[7, 7]);
 
-    let mut cooperative =
-        Cooperative::new(s.arms.clone(), Box::new(Constant), &s.params).expect("valid");
+    let mut cooperative = Cooperative::new(s.arms.clone(), constant(), &s.params).expect("valid");
     let mut k = 0;
     group.bench_function("cooperative/2xk1607", |b| {
         b.iter(|| {
@@ -241,7 +159,7 @@ fn coordinate(c: &mut Criterion) {
         let mut joint = CooperativeJoint::new(
             s.arms.clone(),
             limits.clone(),
-            Box::new(Constant),
+            constant(),
             &s.params,
             &JointParams::default(),
         )

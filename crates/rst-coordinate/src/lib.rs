@@ -4,6 +4,8 @@
 mod coordinator;
 mod joint;
 pub mod space;
+#[cfg(feature = "testing")]
+pub mod testing;
 
 pub use coordinator::{
     grasp_error, Cooperative, CoordinatedArm, GraspError, Params, MAX_GAIN_TIMES_PERIOD,

@@ -217,21 +217,45 @@ pub fn right_jacobian_inverse(phi: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::identity() + k * 0.5 + k * k * c2
 }
 
-/// Linear and angular rows of column `c` of a 6 x n Jacobian.
-fn column(jac: &Matrix6xX<f64>, c: usize) -> (Vector3<f64>, Vector3<f64>) {
-    let j = jac.column(c);
-    (
-        Vector3::new(j[0], j[1], j[2]),
-        Vector3::new(j[3], j[4], j[5]),
-    )
+/// Column c of `jac` (6 x n) into column `first + c` of `out`, mapped: `[v; w] = f(jv, jw)`,
+/// `jv` and `jw` the column's linear and angular rows.
+fn map_columns(
+    jac: &Matrix6xX<f64>,
+    first: usize,
+    out: &mut DMatrix<f64>,
+    f: impl Fn(Vector3<f64>, Vector3<f64>) -> (Vector3<f64>, Vector3<f64>),
+) {
+    for c in 0..jac.ncols() {
+        let j = jac.column(c);
+        let (v, w) = f(
+            Vector3::new(j[0], j[1], j[2]),
+            Vector3::new(j[3], j[4], j[5]),
+        );
+        for k in 0..3 {
+            out[(k, first + c)] = v[k];
+            out[(k + 3, first + c)] = w[k];
+        }
+    }
 }
 
-/// Write `[v; w]` into column `c` of `out`.
-fn put(out: &mut DMatrix<f64>, c: usize, v: &Vector3<f64>, w: &Vector3<f64>) {
-    for k in 0..3 {
-        out[(k, c)] = v[k];
-        out[(k + 3, c)] = w[k];
-    }
+/// The columns of the relative Jacobian of an arm at POR `t` (Jacobian `jac` in `world`) seen
+/// from the reference arm at `t_ref` (`jac_ref`): the reference arm's into `out` from column
+/// `first[0]`, `[R_ref^T (d x Jw - Jv); -R_ref^T Jw]`, the other arm's from column `first[1]`,
+/// `[R_ref^T Jv; R_ref^T Jw]`, with `d = p - p_ref`. The other columns are left as they are.
+fn relative_columns(
+    t_ref: &Isometry3<f64>,
+    jac_ref: &Matrix6xX<f64>,
+    t: &Isometry3<f64>,
+    jac: &Matrix6xX<f64>,
+    first: [usize; 2],
+    out: &mut DMatrix<f64>,
+) {
+    let r_ref_t = matrix(&t_ref.rotation.inverse());
+    let d = t.translation.vector - t_ref.translation.vector;
+    map_columns(jac_ref, first[0], out, |jv, jw| {
+        (r_ref_t * (d.cross(&jw) - jv), -(r_ref_t * jw))
+    });
+    map_columns(jac, first[1], out, |jv, jw| (r_ref_t * jv, r_ref_t * jw));
 }
 
 fn check_out(out: &DMatrix<f64>, cols: usize) -> Result<(), SpaceError> {
@@ -289,14 +313,8 @@ pub fn pair_absolute_jacobian(
         * matrix(&t2.rotation.inverse())
         * 0.5;
     let m1 = Matrix3::identity() - m2;
-    for c in 0..n1 {
-        let (jv, jw) = column(j1, c);
-        put(out, c, &(0.5 * jv), &(m1 * jw));
-    }
-    for c in 0..n2 {
-        let (jv, jw) = column(j2, c);
-        put(out, n1 + c, &(0.5 * jv), &(m2 * jw));
-    }
+    map_columns(j1, 0, out, |jv, jw| (0.5 * jv, m1 * jw));
+    map_columns(j2, n1, out, |jv, jw| (0.5 * jv, m2 * jw));
     Ok(())
 }
 
@@ -314,16 +332,7 @@ pub fn pair_relative_jacobian(
 ) -> Result<(), SpaceError> {
     let (n1, n2) = (j1.ncols(), j2.ncols());
     check_out(out, n1 + n2)?;
-    let r1t = matrix(&t1.rotation.inverse());
-    let d = t2.translation.vector - t1.translation.vector;
-    for c in 0..n1 {
-        let (jv, jw) = column(j1, c);
-        put(out, c, &(r1t * (d.cross(&jw) - jv)), &(-(r1t * jw)));
-    }
-    for c in 0..n2 {
-        let (jv, jw) = column(j2, c);
-        put(out, n1 + c, &(r1t * jv), &(r1t * jw));
-    }
+    relative_columns(t1, j1, t2, j2, [0, n1], out);
     Ok(())
 }
 
@@ -544,11 +553,10 @@ impl CooperativeSpace {
         }
         self.mix[0] = m0;
         for (i, jac) in jac_world.iter().enumerate() {
-            let (lever, mix, first) = (self.lever[i], self.mix[i], self.first_col[i]);
-            for c in 0..jac.ncols() {
-                let (jv, jw) = column(jac, c);
-                put(out, first + c, &((jv + jw.cross(&lever)) / n), &(mix * jw));
-            }
+            let (lever, mix) = (self.lever[i], self.mix[i]);
+            map_columns(jac, self.first_col[i], out, |jv, jw| {
+                ((jv + jw.cross(&lever)) / n, mix * jw)
+            });
         }
         Ok(())
     }
@@ -575,23 +583,14 @@ impl CooperativeSpace {
             });
         }
         out.fill(0.0);
-        let r0t = matrix(&por[0].rotation.inverse());
-        let d = por[i].translation.vector - por[0].translation.vector;
-        let first0 = self.first_col[0];
-        for c in 0..self.dofs[0] {
-            let (jv, jw) = column(jac_world[0], c);
-            put(
-                out,
-                first0 + c,
-                &(r0t * (d.cross(&jw) - jv)),
-                &(-(r0t * jw)),
-            );
-        }
-        let first = self.first_col[i];
-        for c in 0..self.dofs[i] {
-            let (jv, jw) = column(jac_world[i], c);
-            put(out, first + c, &(r0t * jv), &(r0t * jw));
-        }
+        relative_columns(
+            &por[0],
+            jac_world[0],
+            &por[i],
+            jac_world[i],
+            [self.first_col[0], self.first_col[i]],
+            out,
+        );
         Ok(())
     }
 }

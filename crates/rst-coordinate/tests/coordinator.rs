@@ -3,76 +3,17 @@
 //! gain's rate, and a grasp beyond its bound stops with a reported condition naming the arm.
 
 use nalgebra::{Isometry3, Vector3};
+use rst_coordinate::testing::{assert_bound_exceeded, Arms, ObjectSource, Outs, TwoArms};
 use rst_coordinate::{space::CooperativeSpace, Cooperative, CoordinatedArm, Params};
 use rst_core::{
-    CommandSource, CommandStatus, CoordinatedInputs, CoordinatedOutputs, Coordinator, JointFlags,
-    JointState, Module, ModuleError, PlantOutput, PoseJacobian, TaskCommand, Tick, Twist,
+    CommandStatus, Coordinator, JointFlags, ModuleError, PoseJacobian, TaskCommand, Tick, Twist,
 };
-
-/// A command source of no joints that always commands `twist` (in `world`) and records the
-/// object pose it was given.
-struct Constant {
-    twist: Twist,
-}
-
-impl Module for Constant {
-    fn kind(&self) -> &'static str {
-        "constant"
-    }
-}
-
-impl CommandSource for Constant {
-    fn step(
-        &mut self,
-        _tick: &Tick,
-        sensed: &JointState,
-        kinematics: &PoseJacobian,
-        out: &mut TaskCommand,
-    ) -> Result<(), ModuleError> {
-        assert_eq!(sensed.q.len(), 0);
-        assert_eq!(kinematics.dof(), 0);
-        out.twist_por_in_base = self.twist;
-        out.status = CommandStatus::Cruise;
-        out.goal_in_base = Some(kinematics.base_from_por);
-        Ok(())
-    }
-}
-
-struct Arms {
-    states: Vec<PlantOutput>,
-    kinematics: Vec<PoseJacobian>,
-}
-
-impl CoordinatedInputs for Arms {
-    fn arms(&self) -> usize {
-        self.states.len()
-    }
-    fn state(&self, arm: usize) -> &PlantOutput {
-        &self.states[arm]
-    }
-    fn kinematics(&self, arm: usize) -> &PoseJacobian {
-        &self.kinematics[arm]
-    }
-}
-
-struct Commands(Vec<TaskCommand>);
-
-impl CoordinatedOutputs for Commands {
-    fn arms(&self) -> usize {
-        self.0.len()
-    }
-    fn command(&mut self, arm: usize) -> &mut TaskCommand {
-        &mut self.0[arm]
-    }
-}
 
 /// Two arms (7 and 6 joints) at two bases, holding an object at `object` with two grasps;
 /// `offset` displaces arm 1's POR from its grasp.
 struct Rig {
     coordinator: Cooperative,
-    inputs: Arms,
-    bases: [Isometry3<f64>; 2],
-    grasps: [Isometry3<f64>; 2],
+    arms: TwoArms,
 }
 
 fn rig(object: Isometry3<f64>, offset: Isometry3<f64>, twist: Twist, params: &Params) -> Rig {
@@ -94,28 +35,16 @@ fn rig(object: Isometry3<f64>, offset: Isometry3<f64>, twist: Twist, params: &Pa
         };
         kinematics[i].base_from_por = bases[i].inverse() * world_from_por;
     }
-    let arms = (0..2)
-        .map(|i| CoordinatedArm {
-            id: format!("arm{}", i + 1),
-            dof: dofs[i],
-            world_from_base: bases[i],
-            object_from_grasp: grasps[i],
-        })
-        .collect();
-    let coordinator =
-        Cooperative::new(arms, Box::new(Constant { twist }), params).expect("valid coordinator");
-    Rig {
-        coordinator,
-        inputs: Arms {
-            states: dofs
-                .iter()
-                .map(|&n| PlantOutput::at_rest(&nalgebra::DVector::zeros(n)))
-                .collect(),
-            kinematics,
-        },
+    let arms = TwoArms {
+        ids: ["arm1", "arm2"],
         bases,
         grasps,
-    }
+        inputs: Arms::with_kinematics(kinematics),
+    };
+    let coordinator =
+        Cooperative::new(arms.arms(), Box::new(ObjectSource::constant(twist)), params)
+            .expect("valid coordinator");
+    Rig { coordinator, arms }
 }
 
 fn object() -> Isometry3<f64> {
@@ -125,16 +54,16 @@ fn object() -> Isometry3<f64> {
 fn step(r: &mut Rig) -> Result<(TaskCommand, Vec<TaskCommand>), ModuleError> {
     let tick = Tick::new(3, 0.08);
     let mut object = TaskCommand::default();
-    let mut out = Commands(vec![TaskCommand::default(); 2]);
+    let mut out = Outs::new(&[7, 6]);
     r.coordinator
-        .step(&tick, &r.inputs, &mut object, &mut out)?;
-    Ok((object, out.0))
+        .step(&tick, &r.arms.inputs, &mut object, &mut out)?;
+    Ok((object, out.commands))
 }
 
 /// Arm `i`'s commanded POR twist in `world`: (v, w).
 fn world_twist(r: &Rig, cmds: &[TaskCommand], i: usize) -> (Vector3<f64>, Vector3<f64>) {
     let t = &cmds[i].twist_por_in_base;
-    let rot = r.bases[i].rotation;
+    let rot = r.arms.bases[i].rotation;
     (
         rot * Vector3::new(t[0], t[1], t[2]),
         rot * Vector3::new(t[3], t[4], t[5]),
@@ -142,7 +71,7 @@ fn world_twist(r: &Rig, cmds: &[TaskCommand], i: usize) -> (Vector3<f64>, Vector
 }
 
 fn por_world(r: &Rig, i: usize) -> Isometry3<f64> {
-    r.bases[i] * r.inputs.kinematics[i].base_from_por
+    r.arms.por()[i]
 }
 
 #[test]
@@ -180,7 +109,7 @@ fn held_grasps_give_twists_that_move_the_object_rigidly_as_commanded() {
         // status and goal are the object's, the goal carried to the arm's grasp in its base
         assert_eq!(cmds[i].status, CommandStatus::Cruise);
         let goal = cmds[i].goal_in_base.expect("a goal");
-        let expected = r.bases[i].inverse() * object() * r.grasps[i];
+        let expected = r.arms.bases[i].inverse() * object() * r.arms.grasps[i];
         assert!(rst_kinematics::pose_error(&expected, &goal).norm() < 1e-12);
     }
 }
@@ -195,7 +124,7 @@ fn a_grasp_error_is_corrected_at_the_gains_rate() {
     let params = Params::default();
     let mut r = rig(object(), offset, Twist::zeros(), &params);
     let (_, cmds) = step(&mut r).expect("a step");
-    let space = CooperativeSpace::new(r.grasps.to_vec(), &[7, 6]).unwrap();
+    let space = CooperativeSpace::new(r.arms.grasps.to_vec(), &[7, 6]).unwrap();
     let por = [por_world(&r, 0), por_world(&r, 1)];
     let e = rst_kinematics::pose_error(&space.held_relative(1), &space.relative_pose(&por, 1));
     // the relative twist the commands produce, in grasp 0's frame, against the error's rate of
@@ -230,21 +159,17 @@ fn a_grasp_beyond_its_bound_stops_naming_the_arm_the_bound_and_its_limits() {
     };
     let offset = Isometry3::translation(0.0, 0.02, 0.0);
     let mut r = rig(object(), offset, Twist::zeros(), &params);
-    r.inputs.states[1].flags[3] = JointFlags::AT_HIGH_STOP;
-    match step(&mut r) {
-        Err(ModuleError::BoundExceeded { kind, message }) => {
-            assert_eq!(kind, "cooperative");
-            for part in [
-                "grasp of arm `arm2` relative to arm `arm1`",
-                "relative grasp position error 20.000 mm exceeds its bound 10 mm",
-                "joint 4 at its stop",
-                "smallest singular value",
-            ] {
-                assert!(message.contains(part), "`{part}` not in: {message}");
-            }
-        }
-        other => panic!("expected a bound error, got {other:?}"),
-    }
+    r.arms.inputs.states[1].flags[3] = JointFlags::AT_HIGH_STOP;
+    assert_bound_exceeded(
+        step(&mut r),
+        "cooperative",
+        &[
+            "grasp of arm `arm2` relative to arm `arm1`",
+            "relative grasp position error 20.000 mm exceeds its bound 10 mm",
+            "joint 4 at its stop",
+            "smallest singular value",
+        ],
+    );
     // within the bound, the same rig steps
     let mut r = rig(
         object(),
@@ -306,9 +231,7 @@ fn bad_parameters_and_too_few_arms_are_refused() {
     }];
     let e = Cooperative::new(
         one,
-        Box::new(Constant {
-            twist: Twist::zeros(),
-        }),
+        Box::new(ObjectSource::constant(Twist::zeros())),
         &Params::default(),
     )
     .unwrap_err();

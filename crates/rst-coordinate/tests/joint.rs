@@ -16,19 +16,19 @@
 //! orders of magnitude while a wrong term (a task left out, the wrong level first, a damped
 //! projector) is of order 1e-3 or more.
 
-use nalgebra::{DMatrix, DVector, Isometry3, Matrix6xX, Vector3};
+use nalgebra::{DMatrix, DVector, Isometry3, Vector3};
 use proptest::prelude::*;
+use rst_coordinate::testing::{assert_bound_exceeded, ObjectSource, Outs, TwoArms};
 use rst_coordinate::{
-    space::CooperativeSpace, Cooperative, CooperativeJoint, CoordinatedArm, JointParams, Params,
-    CONDITION_WARNING,
+    space::CooperativeSpace, Cooperative, CooperativeJoint, JointParams, Params, CONDITION_WARNING,
 };
 use rst_core::{
-    CommandSource, CommandStatus, CoordinatedInputs, CoordinatedJointOutputs, CoordinatedOutputs,
-    Coordinator, Diagnostics, JointCommand, JointCoordinator, JointFlags, JointState, Module,
-    ModuleError, PlantOutput, PoseJacobian, Reasons, TaskCommand, Tick, Twist,
+    CommandStatus, Coordinator, Diagnostics, JointCoordinator, JointFlags, Module, ModuleError,
+    PoseJacobian, Reasons, TaskCommand, Tick, Twist,
 };
 use rst_kinematics::{pose_error, ArmModel};
-use rst_testkit::{arb_q, arm_path, k1607, pose_jacobian};
+use rst_testkit::{arb_q, arm_path, k1607};
+use std::ops::{Deref, DerefMut};
 use std::sync::OnceLock;
 
 /// Agreement of the solve with the tasks it meets exactly (see the module doc).
@@ -44,149 +44,39 @@ fn models() -> &'static [ArmModel; 2] {
     })
 }
 
-/// A command source of no joints that always commands `twist` (in `world`).
-struct Constant {
-    twist: Twist,
-}
+/// A K-1607 (arm 0) and a Panda (arm 1) holding an object, the joint form built on them, and
+/// the stacked task it solves.
+struct Rig(TwoArms);
 
-impl Module for Constant {
-    fn kind(&self) -> &'static str {
-        "constant"
-    }
-}
-
-impl CommandSource for Constant {
-    fn step(
-        &mut self,
-        _tick: &Tick,
-        _sensed: &JointState,
-        kinematics: &PoseJacobian,
-        out: &mut TaskCommand,
-    ) -> Result<(), ModuleError> {
-        out.twist_por_in_base = self.twist;
-        out.status = CommandStatus::Cruise;
-        out.goal_in_base = Some(kinematics.base_from_por);
-        out.position_error_m = 0.25;
-        out.goal_index = 3;
-        Ok(())
+impl Deref for Rig {
+    type Target = TwoArms;
+    fn deref(&self) -> &TwoArms {
+        &self.0
     }
 }
 
-struct Arms {
-    states: Vec<PlantOutput>,
-    kinematics: Vec<PoseJacobian>,
-}
-
-impl CoordinatedInputs for Arms {
-    fn arms(&self) -> usize {
-        self.states.len()
+impl DerefMut for Rig {
+    fn deref_mut(&mut self) -> &mut TwoArms {
+        &mut self.0
     }
-    fn state(&self, arm: usize) -> &PlantOutput {
-        &self.states[arm]
-    }
-    fn kinematics(&self, arm: usize) -> &PoseJacobian {
-        &self.kinematics[arm]
-    }
-}
-
-/// Outputs of both forms: task commands, and the joint form's joint commands.
-struct Outs {
-    commands: Vec<TaskCommand>,
-    joints: Vec<JointCommand>,
-}
-
-impl Outs {
-    fn new(dofs: &[usize]) -> Self {
-        Self {
-            commands: vec![TaskCommand::default(); dofs.len()],
-            joints: dofs.iter().map(|&n| JointCommand::zeros(n)).collect(),
-        }
-    }
-
-    /// The stacked joint rates.
-    fn qd(&self) -> DVector<f64> {
-        let all: Vec<f64> = self
-            .joints
-            .iter()
-            .flat_map(|j| j.qd.iter().copied())
-            .collect();
-        DVector::from_vec(all)
-    }
-}
-
-impl CoordinatedJointOutputs for Outs {
-    fn arms(&self) -> usize {
-        self.commands.len()
-    }
-    fn command(&mut self, arm: usize) -> &mut TaskCommand {
-        &mut self.commands[arm]
-    }
-    fn joint_command(&mut self, arm: usize) -> &mut JointCommand {
-        &mut self.joints[arm]
-    }
-}
-
-impl CoordinatedOutputs for Outs {
-    fn arms(&self) -> usize {
-        self.commands.len()
-    }
-    fn command(&mut self, arm: usize) -> &mut TaskCommand {
-        &mut self.commands[arm]
-    }
-}
-
-/// A K-1607 (arm 0) and a Panda (arm 1) at `q`, holding an object with grasps such that arm 1
-/// is `offset` off its grasp (`T_1 = T_o G_1 offset`).
-struct Rig {
-    bases: [Isometry3<f64>; 2],
-    grasps: [Isometry3<f64>; 2],
-    inputs: Arms,
 }
 
 impl Rig {
+    /// The arms at `q`, holding the object with grasps such that arm 1 is `offset` off its
+    /// grasp (`T_1 = T_o G_1 offset`).
     fn new(q: [&[f64]; 2], offset: Isometry3<f64>) -> Self {
         let bases = [
             Isometry3::new(Vector3::new(0.0, 0.55, 0.0), Vector3::new(0.0, 0.0, -0.5)),
             Isometry3::new(Vector3::new(0.1, -0.5, 0.05), Vector3::new(0.05, 0.0, 0.6)),
         ];
-        let kinematics: Vec<PoseJacobian> = (0..2)
-            .map(|i| pose_jacobian(&models()[i], &DVector::from_column_slice(q[i])))
-            .collect();
-        let por: Vec<Isometry3<f64>> = (0..2)
-            .map(|i| bases[i] * kinematics[i].base_from_por)
-            .collect();
-        let object = Isometry3::from_parts(
-            ((por[0].translation.vector + por[1].translation.vector) / 2.0).into(),
-            por[0].rotation,
-        );
-        let grasps = [
-            object.inverse() * por[0],
-            object.inverse() * por[1] * offset.inverse(),
-        ];
-        let states = q
-            .iter()
-            .map(|q| PlantOutput::at_rest(&DVector::from_column_slice(q)))
-            .collect();
-        Self {
+        let [k1607, panda] = models();
+        Self(TwoArms::holding(
+            ["k1607", "panda"],
+            [k1607, panda],
             bases,
-            grasps,
-            inputs: Arms { states, kinematics },
-        }
-    }
-
-    fn dofs(&self) -> [usize; 2] {
-        [models()[0].dof(), models()[1].dof()]
-    }
-
-    fn arms(&self) -> Vec<CoordinatedArm> {
-        (0..2)
-            .map(|i| CoordinatedArm {
-                id: ["k1607", "panda"][i].into(),
-                dof: self.dofs()[i],
-                world_from_base: self.bases[i],
-                object_from_grasp: self.grasps[i],
-            })
-            .collect()
+            q,
+            offset,
+        ))
     }
 
     fn joint(&self, twist: Twist, params: &Params, joint: &JointParams) -> CooperativeJoint {
@@ -208,7 +98,7 @@ impl Rig {
         CooperativeJoint::new(
             self.arms(),
             limits,
-            Box::new(Constant { twist }),
+            Box::new(ObjectSource::constant(twist)),
             params,
             joint,
         )
@@ -220,24 +110,6 @@ impl Rig {
         let mut out = Outs::new(&self.dofs());
         c.step(&Tick::new(2, 0.01), &self.inputs, &mut object, &mut out)?;
         Ok((object, out))
-    }
-
-    /// Arm i's POR Jacobian in `world`.
-    fn jac_world(&self, i: usize) -> Matrix6xX<f64> {
-        let r = self.bases[i].rotation.to_rotation_matrix().into_inner();
-        let j = &self.inputs.kinematics[i].jac_por_in_base;
-        let mut out = j.clone();
-        out.fixed_rows_mut::<3>(0)
-            .copy_from(&(r * j.fixed_rows::<3>(0)));
-        out.fixed_rows_mut::<3>(3)
-            .copy_from(&(r * j.fixed_rows::<3>(3)));
-        out
-    }
-
-    fn por(&self) -> Vec<Isometry3<f64>> {
-        (0..2)
-            .map(|i| self.bases[i] * self.inputs.kinematics[i].base_from_por)
-            .collect()
     }
 
     /// The stacked task, computed here from the space: `(J_R, x_R, J_A)`.
@@ -427,7 +299,7 @@ proptest! {
         let (_, out) = r.step_joint(&mut joint).unwrap();
 
         let mut per_arm =
-            Cooperative::new(r.arms(), Box::new(Constant { twist }), &params).unwrap();
+            Cooperative::new(r.arms(), Box::new(ObjectSource::constant(twist)), &params).unwrap();
         let mut object = TaskCommand::default();
         let mut commands = Outs::new(&r.dofs());
         per_arm
@@ -529,26 +401,20 @@ fn a_grasp_beyond_its_bound_returns_bound_exceeded() {
     let mut inputs = r;
     inputs.inputs.states[1].flags[3] = JointFlags::AT_HIGH_STOP;
     let mut c = inputs.joint(Twist::zeros(), &params, &JointParams::default());
-    match inputs.step_joint(&mut c) {
-        Err(ModuleError::BoundExceeded { kind, message }) => {
-            assert_eq!(kind, "cooperative_joint");
-            for part in [
-                "grasp of arm `panda` relative to arm `k1607` cannot be held",
-                "relative grasp position error 20.000 mm exceeds its bound 10 mm",
-                "joint 4 at its stop",
-                "smallest singular value",
-            ] {
-                assert!(message.contains(part), "`{part}` not in: {message}");
-            }
-        }
-        other => panic!("expected a bound error, got {:?}", other.map(|_| ())),
-    }
+    assert_bound_exceeded(
+        inputs.step_joint(&mut c).map(|_| ()),
+        "cooperative_joint",
+        &[
+            "grasp of arm `panda` relative to arm `k1607` cannot be held",
+            "relative grasp position error 20.000 mm exceeds its bound 10 mm",
+            "joint 4 at its stop",
+            "smallest singular value",
+        ],
+    );
     // the per-arm form says the same
     let mut per_arm = Cooperative::new(
         inputs.arms(),
-        Box::new(Constant {
-            twist: Twist::zeros(),
-        }),
+        Box::new(ObjectSource::constant(Twist::zeros())),
         &params,
     )
     .unwrap();
@@ -699,9 +565,7 @@ fn bad_construction_and_wrong_sizes_are_refused() {
         CooperativeJoint::new(
             r.arms(),
             limits,
-            Box::new(Constant {
-                twist: Twist::zeros(),
-            }),
+            Box::new(ObjectSource::constant(Twist::zeros())),
             &Params::default(),
             joint,
         )
@@ -742,9 +606,7 @@ fn bad_construction_and_wrong_sizes_are_refused() {
     let one = CooperativeJoint::new(
         r.arms()[..1].to_vec(),
         vec![vec![1.0; 7]],
-        Box::new(Constant {
-            twist: Twist::zeros(),
-        }),
+        Box::new(ObjectSource::constant(Twist::zeros())),
         &Params::default(),
         &JointParams::default(),
     );
@@ -775,9 +637,7 @@ fn bad_construction_and_wrong_sizes_are_refused() {
     let mut c = CooperativeJoint::new(
         r.arms(),
         limits(),
-        Box::new(Constant {
-            twist: Twist::zeros(),
-        }),
+        Box::new(ObjectSource::constant(Twist::zeros())),
         &fast,
         &JointParams::default(),
     )

@@ -19,9 +19,11 @@ use rst_coordinate::space::{
     pair_absolute_jacobian, pair_absolute_pose, pair_relative_jacobian, pair_relative_pose,
     CooperativeSpace, SpaceError,
 };
+use rst_coordinate::testing::jac_in_world;
 use rst_kinematics::{forward_kinematics, jacobian, rotation_vector, ArmModel};
 use rst_testkit::{arb_q, arm_path, k1607};
 use std::f64::consts::PI;
+use std::fmt;
 use std::sync::OnceLock;
 
 /// Finite-difference step per joint \[rad\].
@@ -63,47 +65,43 @@ impl Rig {
         self.models.iter().map(|m| m.dof()).collect()
     }
 
-    /// Arm i's joints out of the stacked `q`.
-    fn split<'a>(&self, q: &'a [f64]) -> Vec<&'a [f64]> {
+    /// `f(model, q_i, world_from_base)` of every arm i, `q_i` its joints out of the stacked `q`.
+    fn each<T>(&self, q: &[f64], f: impl Fn(&ArmModel, &[f64], &Isometry3<f64>) -> T) -> Vec<T> {
         let mut at = 0;
         self.models
             .iter()
-            .map(|m| {
-                let s = &q[at..at + m.dof()];
+            .zip(&self.world_from_base)
+            .map(|(m, b)| {
+                let qi = &q[at..at + m.dof()];
                 at += m.dof();
-                s
+                f(m, qi, b)
             })
             .collect()
     }
 
     /// `world_from_por` of every arm at the stacked `q`.
     fn por(&self, q: &[f64]) -> Vec<Isometry3<f64>> {
-        self.split(q)
-            .iter()
-            .zip(&self.models)
-            .zip(&self.world_from_base)
-            .map(|((qi, m), b)| b * forward_kinematics(m, qi).expect("q within range"))
-            .collect()
+        self.each(q, |m, qi, b| {
+            b * forward_kinematics(m, qi).expect("q within range")
+        })
     }
 
     /// Every arm's POR Jacobian rotated into `world`.
     fn jac_world(&self, q: &[f64]) -> Vec<Matrix6xX<f64>> {
-        self.split(q)
-            .iter()
-            .zip(&self.models)
-            .zip(&self.world_from_base)
-            .map(|((qi, m), b)| {
-                let mut j = jacobian(m, qi).expect("q within range");
-                let r = b.rotation.to_rotation_matrix().into_inner();
-                for c in 0..j.ncols() {
-                    let v = r * j.fixed_view::<3, 1>(0, c);
-                    let w = r * j.fixed_view::<3, 1>(3, c);
-                    j.fixed_view_mut::<3, 1>(0, c).copy_from(&v);
-                    j.fixed_view_mut::<3, 1>(3, c).copy_from(&w);
-                }
-                j
-            })
-            .collect()
+        self.each(q, |m, qi, b| {
+            jac_in_world(b, &jacobian(m, qi).expect("q within range"))
+        })
+    }
+}
+
+/// The models by name and the bases (a failing case's inputs).
+impl fmt::Debug for Rig {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let names: Vec<&str> = self.models.iter().map(|m| m.name()).collect();
+        f.debug_struct("Rig")
+            .field("models", &names)
+            .field("world_from_base", &self.world_from_base)
+            .finish()
     }
 }
 
@@ -189,11 +187,23 @@ fn arb_q3() -> impl Strategy<Value = Vec<f64>> {
         .prop_map(|(a, b, c)| [a, b, c].concat())
 }
 
+/// A K-1607 and a Panda on bases as [`arb_isometry`]`(1.0, pi)`, and their stacked joints.
+fn arb_rig2() -> impl Strategy<Value = (Rig, Vec<f64>)> {
+    (arb_q2(), arb_isometry(1.0, PI), arb_isometry(1.0, PI))
+        .prop_map(|(q, b0, b1)| (rig2(b0, b1), q))
+}
+
 fn rig2(b0: Isometry3<f64>, b1: Isometry3<f64>) -> Rig {
     Rig {
         models: vec![k1607_model(), panda_model()],
         world_from_base: vec![b0, b1],
     }
+}
+
+/// A K-1607, a Panda and an iiwa on bases as [`arb_isometry`]`(1.0, pi)`, and their stacked
+/// joints.
+fn arb_rig3() -> impl Strategy<Value = (Rig, Vec<f64>)> {
+    (arb_q3(), prop::array::uniform3(arb_isometry(1.0, PI))).prop_map(|(q, b)| (rig3(b), q))
 }
 
 fn rig3(bases: [Isometry3<f64>; 3]) -> Rig {
@@ -203,12 +213,8 @@ fn rig3(bases: [Isometry3<f64>; 3]) -> Rig {
     }
 }
 
-/// The space's absolute Jacobian at `q`, and its FD.
-fn absolute_analytic_and_fd(
-    rig: &Rig,
-    space: &mut CooperativeSpace,
-    q: &[f64],
-) -> (DMatrix<f64>, DMatrix<f64>) {
+/// The space's absolute Jacobian at `q` matches its FD (`what` names the check).
+fn assert_absolute_matches_fd(what: &str, rig: &Rig, space: &mut CooperativeSpace, q: &[f64]) {
     let por = rig.por(q);
     let jac = rig.jac_world(q);
     let refs: Vec<&Matrix6xX<f64>> = jac.iter().collect();
@@ -217,16 +223,18 @@ fn absolute_analytic_and_fd(
         .absolute_jacobian(&por, &refs, &mut out)
         .expect("shapes match");
     let numeric = fd(q, |qp| space.absolute_pose(&rig.por(qp)));
-    (out, numeric)
+    assert_matches_fd(what, &out, &numeric);
 }
 
-/// The space's relative Jacobian of arm i at `q`, and its FD.
-fn relative_analytic_and_fd(
+/// The space's relative Jacobian of arm i at `q` matches its FD (`what` names the check);
+/// returns the FD.
+fn assert_relative_matches_fd(
+    what: &str,
     rig: &Rig,
     space: &CooperativeSpace,
     q: &[f64],
     i: usize,
-) -> (DMatrix<f64>, DMatrix<f64>) {
+) -> DMatrix<f64> {
     let por = rig.por(q);
     let jac = rig.jac_world(q);
     let refs: Vec<&Matrix6xX<f64>> = jac.iter().collect();
@@ -235,7 +243,37 @@ fn relative_analytic_and_fd(
         .relative_jacobian(&por, &refs, i, &mut out)
         .expect("shapes match");
     let numeric = fd(q, |qp| space.relative_pose(&rig.por(qp), i));
-    (out, numeric)
+    assert_matches_fd(what, &out, &numeric);
+    numeric
+}
+
+/// A pair Jacobian function, as [`pair_absolute_jacobian`].
+type PairJacobian = fn(
+    &Isometry3<f64>,
+    &Matrix6xX<f64>,
+    &Isometry3<f64>,
+    &Matrix6xX<f64>,
+    &mut DMatrix<f64>,
+) -> Result<(), SpaceError>;
+
+/// The pair Jacobian `jacobian` of the rig's PORs at `q` matches the FD of the pair pose `pose`
+/// (`what` names the check); returns the FD.
+fn assert_pair_matches_fd(
+    what: &str,
+    rig: &Rig,
+    q: &[f64],
+    jacobian: PairJacobian,
+    pose: fn(&Isometry3<f64>, &Isometry3<f64>) -> Isometry3<f64>,
+) -> DMatrix<f64> {
+    let (por, jac) = (rig.por(q), rig.jac_world(q));
+    let mut out = DMatrix::zeros(6, q.len());
+    jacobian(&por[0], &jac[0], &por[1], &jac[1], &mut out).expect("shapes match");
+    let numeric = fd(q, |qp| {
+        let p = rig.por(qp);
+        pose(&p[0], &p[1])
+    });
+    assert_matches_fd(what, &out, &numeric);
+    numeric
 }
 
 /// The naive relative Jacobian `blkdiag(R_0^T, R_0^T) [-J_0, J_1]` (no `w_0 x d` term).
@@ -273,34 +311,67 @@ fn estimate_jacobian(
     out
 }
 
+/// The two-arm `space` against the pair functions, to `SAME_TOL`: its absolute pose and
+/// Jacobian are theirs of the poses `est` (in `world`, Jacobians `est_jac`), its relative pose
+/// and Jacobian theirs of the PORs `por` (Jacobians `jac` in `world`).
+fn prop_assert_pair_functions(
+    space: &mut CooperativeSpace,
+    por: &[Isometry3<f64>],
+    jac: &[Matrix6xX<f64>],
+    est: [&Isometry3<f64>; 2],
+    est_jac: [&Matrix6xX<f64>; 2],
+) -> Result<(), TestCaseError> {
+    let refs: Vec<&Matrix6xX<f64>> = jac.iter().collect();
+    let (mut ours, mut pair) = (space.jacobian_zeros(), space.jacobian_zeros());
+    let d = pose_distance(
+        &space.absolute_pose(por),
+        &pair_absolute_pose(est[0], est[1]),
+    );
+    prop_assert!(d < SAME_TOL, "absolute poses differ by {d:e}");
+    space
+        .absolute_jacobian(por, &refs, &mut ours)
+        .expect("shapes match");
+    pair_absolute_jacobian(est[0], est_jac[0], est[1], est_jac[1], &mut pair)
+        .expect("shapes match");
+    let (err, _) = worst(&ours, &pair);
+    prop_assert!(err < SAME_TOL, "absolute Jacobians differ by {err:e}");
+
+    let d = pose_distance(
+        &space.relative_pose(por, 1),
+        &pair_relative_pose(&por[0], &por[1]),
+    );
+    prop_assert!(d < SAME_TOL, "relative poses differ by {d:e}");
+    space
+        .relative_jacobian(por, &refs, 1, &mut ours)
+        .expect("shapes match");
+    pair_relative_jacobian(&por[0], &jac[0], &por[1], &jac[1], &mut pair).expect("shapes match");
+    let (err, _) = worst(&ours, &pair);
+    prop_assert!(err < SAME_TOL, "relative Jacobians differ by {err:e}");
+    Ok(())
+}
+
 proptest! {
     /// With random grasps, the N-arm absolute Jacobian of two different arms is the derivative
     /// of the absolute pose (estimates less than `MAX_ESTIMATE_ANGLE_RAD` apart).
     #[test]
     fn absolute_jacobian_matches_finite_difference_with_random_grasps(
-        q in arb_q2(),
-        b0 in arb_isometry(1.0, PI), b1 in arb_isometry(1.0, PI),
+        (rig, q) in arb_rig2(),
         g0 in arb_isometry(0.3, PI), g1 in arb_isometry(0.3, PI),
     ) {
-        let rig = rig2(b0, b1);
         let mut space = CooperativeSpace::new(vec![g0, g1], &rig.dofs()).unwrap();
         prop_assume!(max_estimate_angle(&space, &rig.por(&q)) < MAX_ESTIMATE_ANGLE_RAD);
-        let (analytic, numeric) = absolute_analytic_and_fd(&rig, &mut space, &q);
-        assert_matches_fd("absolute", &analytic, &numeric);
+        assert_absolute_matches_fd("absolute", &rig, &mut space, &q);
     }
 
     /// With random grasps, the N-arm relative Jacobian of two different arms is the derivative
     /// of the relative pose.
     #[test]
     fn relative_jacobian_matches_finite_difference_with_random_grasps(
-        q in arb_q2(),
-        b0 in arb_isometry(1.0, PI), b1 in arb_isometry(1.0, PI),
+        (rig, q) in arb_rig2(),
         g0 in arb_isometry(0.3, PI), g1 in arb_isometry(0.3, PI),
     ) {
-        let rig = rig2(b0, b1);
         let space = CooperativeSpace::new(vec![g0, g1], &rig.dofs()).unwrap();
-        let (analytic, numeric) = relative_analytic_and_fd(&rig, &space, &q, 1);
-        assert_matches_fd("relative", &analytic, &numeric);
+        assert_relative_matches_fd("relative", &rig, &space, &q, 1);
     }
 
     /// With identity grasps, the pair functions' and the space's absolute and relative Jacobians
@@ -308,33 +379,21 @@ proptest! {
     /// `MAX_ESTIMATE_ANGLE_RAD` apart).
     #[test]
     fn pair_jacobians_match_finite_difference_with_identity_grasps(
-        q in arb_q2(),
-        b0 in arb_isometry(1.0, PI), b1 in arb_isometry(1.0, PI),
+        (rig, q) in arb_rig2(),
     ) {
-        let rig = rig2(b0, b1);
         let por = rig.por(&q);
         prop_assume!(por[0].rotation.angle_to(&por[1].rotation) < MAX_ESTIMATE_ANGLE_RAD);
-        let jac = rig.jac_world(&q);
-        let mut out = DMatrix::zeros(6, q.len());
-        pair_absolute_jacobian(&por[0], &jac[0], &por[1], &jac[1], &mut out).unwrap();
-        let numeric = fd(&q, |qp| {
-            let p = rig.por(qp);
-            pair_absolute_pose(&p[0], &p[1])
-        });
-        assert_matches_fd("pair absolute", &out, &numeric);
-        pair_relative_jacobian(&por[0], &jac[0], &por[1], &jac[1], &mut out).unwrap();
-        let numeric = fd(&q, |qp| {
-            let p = rig.por(qp);
-            pair_relative_pose(&p[0], &p[1])
-        });
-        assert_matches_fd("pair relative", &out, &numeric);
+        assert_pair_matches_fd(
+            "pair absolute", &rig, &q, pair_absolute_jacobian, pair_absolute_pose,
+        );
+        assert_pair_matches_fd(
+            "pair relative", &rig, &q, pair_relative_jacobian, pair_relative_pose,
+        );
 
         let mut space =
             CooperativeSpace::new(vec![Isometry3::identity(); 2], &rig.dofs()).unwrap();
-        let (analytic, numeric) = absolute_analytic_and_fd(&rig, &mut space, &q);
-        assert_matches_fd("absolute, identity grasps", &analytic, &numeric);
-        let (analytic, numeric) = relative_analytic_and_fd(&rig, &space, &q, 1);
-        assert_matches_fd("relative, identity grasps", &analytic, &numeric);
+        assert_absolute_matches_fd("absolute, identity grasps", &rig, &mut space, &q);
+        assert_relative_matches_fd("relative, identity grasps", &rig, &space, &q, 1);
     }
 
     /// The naive relative Jacobian `blkdiag(R_0^T, R_0^T) [-J_0, J_1]` is not the derivative of
@@ -343,16 +402,13 @@ proptest! {
     /// columns, while the exact one passes the same check.
     #[test]
     fn naive_relative_jacobian_fails_the_finite_difference_check(
-        q in arb_q2(),
-        b0 in arb_isometry(1.0, PI), b1 in arb_isometry(1.0, PI),
+        (rig, q) in arb_rig2(),
     ) {
-        let rig = rig2(b0, b1);
         let por = rig.por(&q);
         let apart_m = (por[1].translation.vector - por[0].translation.vector).norm();
         prop_assume!(apart_m > 0.2);
         let space = CooperativeSpace::new(vec![Isometry3::identity(); 2], &rig.dofs()).unwrap();
-        let (exact, numeric) = relative_analytic_and_fd(&rig, &space, &q, 1);
-        assert_matches_fd("exact relative", &exact, &numeric);
+        let numeric = assert_relative_matches_fd("exact relative", &rig, &space, &q, 1);
         let naive = naive_relative_jacobian(&por, &rig.jac_world(&q));
         let (err, _) = worst(&naive, &numeric);
         prop_assert!(
@@ -365,28 +421,14 @@ proptest! {
     /// Jacobians, to rounding.
     #[test]
     fn two_arm_space_with_identity_grasps_equals_the_pair_functions(
-        q in arb_q2(),
-        b0 in arb_isometry(1.0, PI), b1 in arb_isometry(1.0, PI),
+        (rig, q) in arb_rig2(),
     ) {
-        let rig = rig2(b0, b1);
         let (por, jac) = (rig.por(&q), rig.jac_world(&q));
-        let refs: Vec<&Matrix6xX<f64>> = jac.iter().collect();
         let mut space =
             CooperativeSpace::new(vec![Isometry3::identity(); 2], &rig.dofs()).unwrap();
-        let d = pose_distance(&space.absolute_pose(&por), &pair_absolute_pose(&por[0], &por[1]));
-        prop_assert!(d < SAME_TOL, "absolute poses differ by {d:e}");
-        let d = pose_distance(&space.relative_pose(&por, 1), &pair_relative_pose(&por[0], &por[1]));
-        prop_assert!(d < SAME_TOL, "relative poses differ by {d:e}");
-
-        let (mut ours, mut pair) = (space.jacobian_zeros(), space.jacobian_zeros());
-        space.absolute_jacobian(&por, &refs, &mut ours).unwrap();
-        pair_absolute_jacobian(&por[0], &jac[0], &por[1], &jac[1], &mut pair).unwrap();
-        let (err, _) = worst(&ours, &pair);
-        prop_assert!(err < SAME_TOL, "absolute Jacobians differ by {err:e}");
-        space.relative_jacobian(&por, &refs, 1, &mut ours).unwrap();
-        pair_relative_jacobian(&por[0], &jac[0], &por[1], &jac[1], &mut pair).unwrap();
-        let (err, _) = worst(&ours, &pair);
-        prop_assert!(err < SAME_TOL, "relative Jacobians differ by {err:e}");
+        prop_assert_pair_functions(
+            &mut space, &por, &jac, [&por[0], &por[1]], [&jac[0], &jac[1]],
+        )?;
     }
 
     /// With general grasps, the N = 2 absolute pose and Jacobian are the pair functions applied
@@ -394,62 +436,42 @@ proptest! {
     /// pose and Jacobian do not involve the grasps and are the pair functions of the PORs.
     #[test]
     fn two_arm_space_with_grasps_equals_the_pair_functions_on_object_estimates(
-        q in arb_q2(),
-        b0 in arb_isometry(1.0, PI), b1 in arb_isometry(1.0, PI),
+        (rig, q) in arb_rig2(),
         g0 in arb_isometry(0.3, PI), g1 in arb_isometry(0.3, PI),
     ) {
-        let rig = rig2(b0, b1);
         let (por, jac) = (rig.por(&q), rig.jac_world(&q));
-        let refs: Vec<&Matrix6xX<f64>> = jac.iter().collect();
         let mut space = CooperativeSpace::new(vec![g0, g1], &rig.dofs()).unwrap();
         let est = [space.object_estimate(0, &por[0]), space.object_estimate(1, &por[1])];
         let est_jac = [
             estimate_jacobian(&space, 0, &por[0], &jac[0]),
             estimate_jacobian(&space, 1, &por[1], &jac[1]),
         ];
-        let d = pose_distance(&space.absolute_pose(&por), &pair_absolute_pose(&est[0], &est[1]));
-        prop_assert!(d < SAME_TOL, "absolute poses differ by {d:e}");
-        let (mut ours, mut pair) = (space.jacobian_zeros(), space.jacobian_zeros());
-        space.absolute_jacobian(&por, &refs, &mut ours).unwrap();
-        pair_absolute_jacobian(&est[0], &est_jac[0], &est[1], &est_jac[1], &mut pair).unwrap();
-        let (err, _) = worst(&ours, &pair);
-        prop_assert!(err < SAME_TOL, "absolute Jacobians differ by {err:e}");
-
-        let d = pose_distance(&space.relative_pose(&por, 1), &pair_relative_pose(&por[0], &por[1]));
-        prop_assert!(d < SAME_TOL, "relative poses differ by {d:e}");
-        space.relative_jacobian(&por, &refs, 1, &mut ours).unwrap();
-        pair_relative_jacobian(&por[0], &jac[0], &por[1], &jac[1], &mut pair).unwrap();
-        let (err, _) = worst(&ours, &pair);
-        prop_assert!(err < SAME_TOL, "relative Jacobians differ by {err:e}");
+        prop_assert_pair_functions(
+            &mut space, &por, &jac, [&est[0], &est[1]], [&est_jac[0], &est_jac[1]],
+        )?;
     }
 
     /// Three different arms with random grasps: the absolute Jacobian and both relative
     /// Jacobians are the derivatives of their poses.
     #[test]
     fn three_arm_jacobians_match_finite_difference(
-        q in arb_q3(),
-        bases in prop::array::uniform3(arb_isometry(1.0, PI)),
+        (rig, q) in arb_rig3(),
         grasps in prop::array::uniform3(arb_isometry(0.3, PI)),
     ) {
-        let rig = rig3(bases);
         let mut space = CooperativeSpace::new(grasps.to_vec(), &rig.dofs()).unwrap();
         prop_assume!(max_estimate_angle(&space, &rig.por(&q)) < MAX_ESTIMATE_ANGLE_RAD);
-        let (analytic, numeric) = absolute_analytic_and_fd(&rig, &mut space, &q);
-        assert_matches_fd("three-arm absolute", &analytic, &numeric);
+        assert_absolute_matches_fd("three-arm absolute", &rig, &mut space, &q);
         for i in 1..3 {
-            let (analytic, numeric) = relative_analytic_and_fd(&rig, &space, &q, i);
-            assert_matches_fd("three-arm relative", &analytic, &numeric);
+            assert_relative_matches_fd("three-arm relative", &rig, &space, &q, i);
         }
     }
 
     /// Permuting arms 1..N-1 (with their grasps) leaves the absolute pose unchanged.
     #[test]
     fn absolute_pose_is_invariant_under_permuting_arms_after_the_first(
-        q in arb_q3(),
-        bases in prop::array::uniform3(arb_isometry(1.0, PI)),
+        (rig, q) in arb_rig3(),
         grasps in prop::array::uniform3(arb_isometry(0.3, PI)),
     ) {
-        let rig = rig3(bases);
         let por = rig.por(&q);
         let dofs = rig.dofs();
         let space = CooperativeSpace::new(grasps.to_vec(), &dofs).unwrap();
@@ -502,14 +524,14 @@ fn averaged_angular_velocity_is_not_the_derivative_at_large_relative_angle() {
     let por = rig.por(&q);
     let angle = por[0].rotation.angle_to(&por[1].rotation);
     assert!(angle > 1.0 && angle < 3.0, "relative angle {angle}");
+    let numeric = assert_pair_matches_fd(
+        "exact absolute",
+        &rig,
+        &q,
+        pair_absolute_jacobian,
+        pair_absolute_pose,
+    );
     let jac = rig.jac_world(&q);
-    let mut exact = DMatrix::zeros(6, q.len());
-    pair_absolute_jacobian(&por[0], &jac[0], &por[1], &jac[1], &mut exact).unwrap();
-    let numeric = fd(&q, |qp| {
-        let p = rig.por(qp);
-        pair_absolute_pose(&p[0], &p[1])
-    });
-    assert_matches_fd("exact absolute", &exact, &numeric);
     let mut averaged = DMatrix::zeros(6, q.len());
     let n0 = jac[0].ncols();
     for (arm, first) in [(0, 0), (1, n0)] {

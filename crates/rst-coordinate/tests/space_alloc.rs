@@ -8,11 +8,10 @@ use rst_coordinate::space::{
     pair_absolute_jacobian, pair_absolute_pose, pair_relative_jacobian, pair_relative_pose,
     CooperativeSpace,
 };
+use rst_coordinate::testing::{jac_in_world_into, Arms, ObjectSource, Outs};
 use rst_coordinate::{Cooperative, CooperativeJoint, CoordinatedArm, JointParams, Params};
 use rst_core::{
-    CommandSource, CommandStatus, CoordinatedInputs, CoordinatedJointOutputs, CoordinatedOutputs,
-    Coordinator, Diagnostics, JointCommand, JointCoordinator, JointState, Module, ModuleError,
-    PlantOutput, PoseJacobian, TaskCommand, Tick, Twist,
+    Coordinator, Diagnostics, JointCoordinator, PoseJacobian, TaskCommand, Tick, Twist,
 };
 use rst_kinematics::{ArmModel, Kinematics};
 use rst_testkit::alloc::{count_allocations, CountingAllocator};
@@ -36,19 +35,25 @@ fn poses(arm: &ArmModel, n: usize, phase: usize) -> Vec<Vec<f64>> {
         .collect()
 }
 
-/// Three arms (K-1607, Panda, K-1607) with general grasps at 50 poses: every pose and Jacobian
-/// method of the space, and the pair functions, allocate nothing.
-#[test]
-fn space_poses_and_jacobians_allocate_nothing() {
+/// Three arms: a K-1607, a Panda and a K-1607, and their bases in `world`.
+fn three_arms() -> ([ArmModel; 3], [Isometry3<f64>; 3]) {
     let k1607 = rst_testkit::k1607();
     let panda = ArmModel::from_ron_file(rst_testkit::arm_path("franka_panda.ron"))
         .expect("shipped Panda loads");
-    let models = [&k1607, &panda, &k1607];
     let bases = [
         Isometry3::new(Vector3::new(0.0, 0.6, 0.0), Vector3::new(0.0, 0.0, 0.3)),
         Isometry3::new(Vector3::new(0.0, -0.6, 0.0), Vector3::new(0.0, 0.0, -0.4)),
         Isometry3::new(Vector3::new(0.8, 0.0, 0.2), Vector3::new(0.1, 0.0, 3.0)),
     ];
+    ([k1607.clone(), panda, k1607], bases)
+}
+
+/// Three arms (K-1607, Panda, K-1607) with general grasps at 50 poses: every pose and Jacobian
+/// method of the space, and the pair functions, allocate nothing.
+#[test]
+fn space_poses_and_jacobians_allocate_nothing() {
+    let (models, bases) = three_arms();
+    let models = models.each_ref();
     let grasps = vec![
         Isometry3::new(Vector3::new(0.0, 0.2, 0.0), Vector3::new(1.5, 0.0, 0.0)),
         Isometry3::new(Vector3::new(0.0, -0.2, 0.0), Vector3::new(-1.5, 0.0, 0.0)),
@@ -81,15 +86,7 @@ fn space_poses_and_jacobians_allocate_nothing() {
             for (i, q) in cycle.iter().enumerate() {
                 kin[i].update(models[i], q).expect("valid pose");
                 por[i] = bases[i] * kin[i].base_from_por();
-                let r = bases[i].rotation;
-                for (c, col) in kin[i].jacobian().column_iter().enumerate() {
-                    let v = r * Vector3::new(col[0], col[1], col[2]);
-                    let w = r * Vector3::new(col[3], col[4], col[5]);
-                    for row in 0..3 {
-                        jac_world[i][(row, c)] = v[row];
-                        jac_world[i][(row + 3, c)] = w[row];
-                    }
-                }
+                jac_in_world_into(&bases[i], kin[i].jacobian(), &mut jac_world[i]);
             }
             let refs = [&jac_world[0], &jac_world[1], &jac_world[2]];
             let abs = space.absolute_pose(&por);
@@ -132,89 +129,13 @@ fn counter_counts_an_allocation() {
     assert!(count >= 1);
 }
 
-/// The object's command source of the coordinator tests: a constant twist in `world`, the
-/// goal where the object is.
-struct Constant;
-
-impl Module for Constant {
-    fn kind(&self) -> &'static str {
-        "constant"
-    }
-}
-
-impl CommandSource for Constant {
-    fn step(
-        &mut self,
-        tick: &Tick,
-        _sensed: &JointState,
-        kinematics: &PoseJacobian,
-        out: &mut TaskCommand,
-    ) -> Result<(), ModuleError> {
-        let s = (tick.t_s * 3.0).sin();
-        out.twist_por_in_base = Twist::new(0.02 * s, -0.01, 0.015, 0.05, 0.02 * s, -0.03);
-        out.status = CommandStatus::Cruise;
-        out.goal_in_base = Some(kinematics.base_from_por);
-        Ok(())
-    }
-}
-
-struct Arms {
-    states: Vec<PlantOutput>,
-    kinematics: Vec<PoseJacobian>,
-}
-
-impl CoordinatedInputs for Arms {
-    fn arms(&self) -> usize {
-        self.states.len()
-    }
-    fn state(&self, arm: usize) -> &PlantOutput {
-        &self.states[arm]
-    }
-    fn kinematics(&self, arm: usize) -> &PoseJacobian {
-        &self.kinematics[arm]
-    }
-}
-
-struct Outs {
-    commands: Vec<TaskCommand>,
-    joints: Vec<JointCommand>,
-}
-
-impl CoordinatedOutputs for Outs {
-    fn arms(&self) -> usize {
-        self.commands.len()
-    }
-    fn command(&mut self, arm: usize) -> &mut TaskCommand {
-        &mut self.commands[arm]
-    }
-}
-
-impl CoordinatedJointOutputs for Outs {
-    fn arms(&self) -> usize {
-        self.commands.len()
-    }
-    fn command(&mut self, arm: usize) -> &mut TaskCommand {
-        &mut self.commands[arm]
-    }
-    fn joint_command(&mut self, arm: usize) -> &mut JointCommand {
-        &mut self.joints[arm]
-    }
-}
-
 /// Three arms (K-1607, Panda, K-1607) holding one object, stepped over 50 poses near their
 /// grasps by both coordinators: no step allocates, with exact or cheap diagnostics, with the
 /// rates scaled to their limits or not, with weights and damping.
 #[test]
 fn coordinator_steps_allocate_nothing() {
-    let k1607 = rst_testkit::k1607();
-    let panda = ArmModel::from_ron_file(rst_testkit::arm_path("franka_panda.ron"))
-        .expect("shipped Panda loads");
-    let models = [&k1607, &panda, &k1607];
-    let bases = [
-        Isometry3::new(Vector3::new(0.0, 0.6, 0.0), Vector3::new(0.0, 0.0, 0.3)),
-        Isometry3::new(Vector3::new(0.0, -0.6, 0.0), Vector3::new(0.0, 0.0, -0.4)),
-        Isometry3::new(Vector3::new(0.8, 0.0, 0.2), Vector3::new(0.1, 0.0, 3.0)),
-    ];
+    let (models, bases) = three_arms();
+    let models = models.each_ref();
     let dofs: Vec<usize> = models.iter().map(|m| m.dof()).collect();
     let per_arm: Vec<Vec<Vec<f64>>> = models
         .iter()
@@ -256,8 +177,13 @@ fn coordinator_steps_allocate_nothing() {
         damping: 1e-3,
         weights: Some(dofs.iter().map(|&n| vec![1.5; n]).collect()),
     };
+    // the object's twist swings with time
+    let source = ObjectSource {
+        twist: Twist::new(0.0, -0.01, 0.015, 0.05, 0.0, -0.03),
+        swing: Twist::new(0.02, 0.0, 0.0, 0.0, 0.02, 0.0),
+    };
     let mut per_arm_form =
-        Cooperative::new(arms.clone(), Box::new(Constant), &params).expect("valid");
+        Cooperative::new(arms.clone(), Box::new(source), &params).expect("valid");
     let mut joint_forms: Vec<CooperativeJoint> =
         [(0.2, Diagnostics::Cheap), (1e9, Diagnostics::Exact)]
             .into_iter()
@@ -266,7 +192,7 @@ fn coordinator_steps_allocate_nothing() {
                 let mut c = CooperativeJoint::new(
                     arms.clone(),
                     limits,
-                    Box::new(Constant),
+                    Box::new(source),
                     &params,
                     &joint_params,
                 )
@@ -275,17 +201,8 @@ fn coordinator_steps_allocate_nothing() {
                 c
             })
             .collect();
-    let mut inputs = Arms {
-        states: dofs
-            .iter()
-            .map(|&n| PlantOutput::at_rest(&nalgebra::DVector::zeros(n)))
-            .collect(),
-        kinematics: cycles[0].clone(),
-    };
-    let mut out = Outs {
-        commands: vec![TaskCommand::default(); 3],
-        joints: dofs.iter().map(|&n| JointCommand::zeros(n)).collect(),
-    };
+    let mut inputs = Arms::with_kinematics(cycles[0].clone());
+    let mut out = Outs::new(&dofs);
     let mut object = TaskCommand::default();
 
     let (sum, count) = count_allocations(|| {
