@@ -17,8 +17,40 @@ pub const PLANT_COLORS: [RGBColor; 4] = [
     RGBColor(148, 103, 189),
 ];
 
+/// Degrees per radian, the scale of the attitude panels.
+const DEG: f64 = 180.0 / std::f64::consts::PI;
+
 fn points(t: &[f64], v: &[f64], scale: f64) -> Vec<(f64, f64)> {
     t.iter().zip(v).map(|(t, x)| (*t, x * scale)).collect()
+}
+
+/// The lines of a figure's two panels, position and attitude, built side by side.
+#[derive(Default)]
+struct Lines {
+    pos: Vec<Line>,
+    att: Vec<Line>,
+}
+
+impl Lines {
+    /// A line in each panel drawn as `style` (label, colour, dash, dots; its points unused).
+    fn push(&mut self, style: Line, pos: Vec<(f64, f64)>, att: Vec<(f64, f64)>) {
+        self.pos.push(Line {
+            points: pos,
+            ..style.clone()
+        });
+        self.att.push(Line {
+            points: att,
+            ..style
+        });
+    }
+}
+
+/// The legend of lines pushed in pairs: the first of each pair in one row, the second in the
+/// next.
+fn pairs_in_rows(lines: &[Line]) -> Vec<Line> {
+    let mut legend: Vec<Line> = lines.iter().step_by(2).cloned().collect();
+    legend.extend(lines.iter().skip(1).step_by(2).cloned());
+    legend
 }
 
 fn panel(title: &str, x: &str, y: &str, decades: f64, lines: Vec<Line>) -> Panel {
@@ -56,31 +88,27 @@ fn time_span(series: &BTreeMap<String, ErrorSeries>) -> (f64, f64) {
 
 /// The inter-arm error over time: position and attitude, open loop dashed, closed solid.
 pub fn inter_arm_error(series: &BTreeMap<String, ErrorSeries>) -> anyhow::Result<Figure> {
-    let mut pos = Vec::new();
-    let mut att = Vec::new();
+    let mut lines = Lines::default();
     for (plant, color) in PLANTS.iter().zip(PLANT_COLORS) {
         for (prefix, how) in [("open", "open loop"), ("closed", "closed loop")] {
             let name = format!("{prefix}_{}", plant.key);
             let s = series
                 .get(&name)
                 .ok_or_else(|| anyhow!("no recording of `{name}`"))?;
-            let label = format!("{}, {how}", plant.label);
-            let (p, a) = (
+            let style = Line {
+                dashed: prefix == "open",
+                ..Line::solid(format!("{}, {how}", plant.label), color, Vec::new())
+            };
+            lines.push(
+                style,
                 points(&s.t_s, &s.position_m, 1e3),
-                points(&s.t_s, &s.attitude_rad, 180.0 / std::f64::consts::PI),
+                points(&s.t_s, &s.attitude_rad, DEG),
             );
-            if prefix == "open" {
-                pos.push(Line::dashed(label.clone(), color, p));
-                att.push(Line::dashed(label, color, a));
-            } else {
-                pos.push(Line::solid(label.clone(), color, p));
-                att.push(Line::solid(label, color, a));
-            }
         }
     }
+    let Lines { pos, mut att } = lines;
     // legend: the open loops in the first row, the closed loops in the second
-    let mut legend: Vec<Line> = pos.iter().step_by(2).cloned().collect();
-    legend.extend(pos.iter().skip(1).step_by(2).cloned());
+    let mut legend = pairs_in_rows(&pos);
     let (t0, t1) = time_span(series);
     att.push(rounding_line(t0, t1));
     legend.push(rounding_line(t0, t1));
@@ -112,8 +140,7 @@ pub fn inter_arm_error(series: &BTreeMap<String, ErrorSeries>) -> anyhow::Result
 /// The gain sweep: the closed loop's largest errors against the gain, the open loop's as a
 /// dashed level, per plant.
 pub fn gain_sweep(r: &Results) -> anyhow::Result<Figure> {
-    let mut pos = Vec::new();
-    let mut att = Vec::new();
+    let mut lines = Lines::default();
     let (k0, k1) = (
         r.gains_per_s.first().copied().unwrap_or(0.0),
         r.gains_per_s.last().copied().unwrap_or(1.0),
@@ -129,36 +156,20 @@ pub fn gain_sweep(r: &Results) -> anyhow::Result<Figure> {
                 .map(|row| (row.gain_per_s, f(&row.errors)))
                 .collect::<Vec<_>>()
         };
-        pos.push(
-            Line::solid(
-                format!("{}, closed loop", plant.label),
-                color,
-                xy(&|e| e.max_position_mm),
-            )
-            .with_dots(),
-        );
-        att.push(
-            Line::solid(
-                format!("{}, closed loop", plant.label),
-                color,
-                xy(&|e| e.max_attitude_deg),
-            )
-            .with_dots(),
+        lines.push(
+            Line::solid(format!("{}, closed loop", plant.label), color, Vec::new()).with_dots(),
+            xy(&|e| e.max_position_mm),
+            xy(&|e| e.max_attitude_deg),
         );
         let level = |v: f64| vec![(k0, v), (k1, v)];
-        pos.push(Line::dashed(
-            format!("{}, open loop", plant.label),
-            color,
+        lines.push(
+            Line::dashed(format!("{}, open loop", plant.label), color, Vec::new()),
             level(p.open.errors.max_position_mm),
-        ));
-        att.push(Line::dashed(
-            format!("{}, open loop", plant.label),
-            color,
             level(p.open.errors.max_attitude_deg),
-        ));
+        );
     }
-    let mut legend: Vec<Line> = pos.iter().step_by(2).cloned().collect();
-    legend.extend(pos.iter().skip(1).step_by(2).cloned());
+    let Lines { pos, mut att } = lines;
+    let mut legend = pairs_in_rows(&pos);
     att.push(rounding_line(k0, k1));
     legend.push(rounding_line(k0, k1));
     legend.push(Line::dashed(
@@ -204,8 +215,7 @@ pub fn gain_sweep(r: &Results) -> anyhow::Result<Figure> {
 /// The closed loop on the plants with sensor error: the relative grasp error as the
 /// coordinator senses it (dashed) against the actual one (solid).
 pub fn sensed_actual(series: &BTreeMap<String, ErrorSeries>) -> anyhow::Result<Figure> {
-    let mut pos = Vec::new();
-    let mut att = Vec::new();
+    let mut lines = Lines::default();
     for (plant, color) in PLANTS.iter().zip(PLANT_COLORS) {
         if !matches!(plant.key, "lag" | "full" | "bias") {
             continue;
@@ -218,32 +228,22 @@ pub fn sensed_actual(series: &BTreeMap<String, ErrorSeries>) -> anyhow::Result<F
             .grasp
             .as_ref()
             .ok_or_else(|| anyhow!("`{name}` has no grasp errors"))?;
-        let deg = 180.0 / std::f64::consts::PI;
-        pos.push(Line::solid(
-            format!("{}, actual", plant.label),
-            color,
+        lines.push(
+            Line::solid(format!("{}, actual", plant.label), color, Vec::new()),
             points(&s.t_s, &g.position_m, 1e3),
-        ));
-        att.push(Line::solid(
-            format!("{}, actual", plant.label),
-            color,
-            points(&s.t_s, &g.attitude_rad, deg),
-        ));
+            points(&s.t_s, &g.attitude_rad, DEG),
+        );
         if plant.key == "lag" {
             // exact sensing: sensed and actual are the same
             continue;
         }
-        pos.push(Line::dashed(
-            format!("{}, sensed", plant.label),
-            color,
+        lines.push(
+            Line::dashed(format!("{}, sensed", plant.label), color, Vec::new()),
             points(&s.t_s, &g.sensed_position_m, 1e3),
-        ));
-        att.push(Line::dashed(
-            format!("{}, sensed", plant.label),
-            color,
-            points(&s.t_s, &g.sensed_attitude_rad, deg),
-        ));
+            points(&s.t_s, &g.sensed_attitude_rad, DEG),
+        );
     }
+    let Lines { pos, att } = lines;
     let legend = pos.clone();
     Ok(Figure {
         stem: "fig_sensed_actual".into(),

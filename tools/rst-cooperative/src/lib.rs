@@ -6,20 +6,11 @@ pub mod plots;
 pub mod results;
 pub mod runs;
 pub mod series;
-pub mod template;
 pub mod text;
 pub mod write;
 
+pub use rst_report::repo_root;
 use std::path::{Path, PathBuf};
-
-/// The repository root this crate was built in (`tools/rst-cooperative/../..`).
-pub fn repo_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .and_then(Path::parent)
-        .map(Path::to_path_buf)
-        .unwrap_or_else(|| PathBuf::from("."))
-}
 
 /// The template of `docs/cooperative.md`, built into the binary.
 pub const TEMPLATE: &str = include_str!("cooperative.md");

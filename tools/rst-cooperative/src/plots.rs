@@ -1,14 +1,14 @@
 //! The page's figures as data ([`Figure`]: side-by-side [`Panel`]s of [`Line`]s) and their SVG
 //! rendering with plotters. A logarithmic y axis is drawn as the decimal logarithm on a linear
 //! axis with whole decades labelled; values at or below the axis floor are drawn on the floor.
-//! Text is measured with a TrueType font read from the system (DejaVu Sans or Liberation Sans,
-//! or the file named by `RST_REPORT_FONT`, as `rst-report` does).
+//! Text is measured with rst-report's TrueType font ([`rst_report::figures::init_font`]: DejaVu
+//! Sans or Liberation Sans from the system, or the file named by `RST_REPORT_FONT`).
 
 use anyhow::{anyhow, Context};
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use rst_report::figures::{finite_range, font, init_font, DrawResult};
 use std::path::Path;
-use std::sync::OnceLock;
 
 /// One line of a panel.
 #[derive(Clone, Debug)]
@@ -89,46 +89,6 @@ pub struct Figure {
     pub legend_cols: usize,
 }
 
-const FONT: &str = "sans-serif";
-const FONT_CANDIDATES: [&str; 4] = [
-    "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
-    "/usr/share/fonts/TTF/DejaVuSans.ttf",
-    "/usr/share/fonts/truetype/liberation/LiberationSans-Regular.ttf",
-    "/usr/share/fonts/liberation/LiberationSans-Regular.ttf",
-];
-
-/// Register the font once per process.
-fn init_font() -> anyhow::Result<()> {
-    static DONE: OnceLock<Result<(), String>> = OnceLock::new();
-    DONE.get_or_init(|| {
-        let candidates: Vec<String> = std::env::var("RST_REPORT_FONT")
-            .ok()
-            .into_iter()
-            .chain(FONT_CANDIDATES.iter().map(|s| s.to_string()))
-            .collect();
-        let path = candidates
-            .iter()
-            .find(|p| Path::new(p).is_file())
-            .ok_or_else(|| {
-                format!(
-                    "no TrueType font found for the figures: looked for {}; install \
-                     fonts-dejavu-core or set RST_REPORT_FONT to a .ttf file",
-                    candidates.join(", ")
-                )
-            })?;
-        let bytes = std::fs::read(path).map_err(|e| format!("reading the font {path}: {e}"))?;
-        let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
-        plotters::style::register_font(FONT, FontStyle::Normal, bytes)
-            .map_err(|_| format!("{path} is not a TrueType font plotters can read"))
-    })
-    .clone()
-    .map_err(|e| anyhow!(e))
-}
-
-fn font(size: f64) -> FontDesc<'static> {
-    (FONT, size).into_font()
-}
-
 /// The y range of a panel in plotted units, and the floor of a log axis.
 fn y_range(p: &Panel) -> (f64, f64, f64) {
     let ys = || p.lines.iter().flat_map(|l| l.points.iter().map(|q| q.1));
@@ -148,11 +108,7 @@ fn y_range(p: &Panel) -> (f64, f64, f64) {
             .min(top - 1.0);
         (bottom, top, 10f64.powf(bottom))
     } else {
-        let (lo, hi) = ys()
-            .filter(|y| y.is_finite())
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| {
-                (a.min(y), b.max(y))
-            });
+        let (lo, hi) = finite_range(ys());
         if lo.is_nan() || hi.is_nan() || lo > hi {
             return (0.0, 1.0, 0.0);
         }
@@ -173,17 +129,8 @@ pub fn decade_label(v: f64) -> String {
     }
 }
 
-type DrawResult<T, DB> = Result<T, DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
-
 fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> DrawResult<(), DB> {
-    let (x0, x1) = p
-        .lines
-        .iter()
-        .flat_map(|l| l.points.iter().map(|q| q.0))
-        .filter(|x| x.is_finite())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
-            (a.min(x), b.max(x))
-        });
+    let (x0, x1) = finite_range(p.lines.iter().flat_map(|l| l.points.iter().map(|q| q.0)));
     let (x0, x1) = if x0 < x1 { (x0, x1) } else { (0.0, 1.0) };
     let (y0, y1, floor) = y_range(p);
     let map = |y: f64| {

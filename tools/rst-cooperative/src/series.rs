@@ -1,8 +1,8 @@
 //! The inter-arm error of a run, read back from its recording (`/coordination/error`,
 //! `docs/recording.md`): every number of the page's table and figures comes from the files.
 
-use anyhow::{anyhow, bail, Context};
-use serde_json::Value;
+use anyhow::{bail, Context};
+use rst_report::data::{next_cycle, number};
 use std::path::Path;
 
 /// The topic read.
@@ -37,13 +37,6 @@ pub struct ErrorSeries {
     pub grasp: Option<GraspSeries>,
 }
 
-fn number(v: &Value, key: &str) -> anyhow::Result<f64> {
-    v.get(key)
-        .ok_or_else(|| anyhow!("no field `{key}`"))?
-        .as_f64()
-        .ok_or_else(|| anyhow!("field `{key}` is not a number (null: not finite)"))
-}
-
 impl ErrorSeries {
     /// Read the series from the recording `path`.
     pub fn read(path: &Path) -> anyhow::Result<Self> {
@@ -63,14 +56,7 @@ impl ErrorSeries {
             }
             let v = &m.value;
             (|| -> anyhow::Result<()> {
-                let tick = v
-                    .get("tick")
-                    .and_then(Value::as_u64)
-                    .ok_or_else(|| anyhow!("no integer `tick`"))?;
-                if tick != s.t_s.len() as u64 {
-                    bail!("cycle {tick} where cycle {} was expected", s.t_s.len());
-                }
-                s.t_s.push(number(v, "t_s")?);
+                s.t_s.push(next_cycle(v, s.t_s.len())?);
                 s.position_m.push(number(v, "position_m")?);
                 s.attitude_rad.push(number(v, "attitude_rad")?);
                 let has_grasp = v.get("grasp_position_error_m").is_some();
@@ -78,16 +64,20 @@ impl ErrorSeries {
                     bail!("grasp errors in some cycles only");
                 }
                 if has_grasp {
-                    grasp.position_m.push(number(v, "grasp_position_error_m")?);
-                    grasp
-                        .attitude_rad
-                        .push(number(v, "grasp_attitude_error_rad")?);
-                    grasp
-                        .sensed_position_m
-                        .push(number(v, "sensed_grasp_position_error_m")?);
-                    grasp
-                        .sensed_attitude_rad
-                        .push(number(v, "sensed_grasp_attitude_error_rad")?);
+                    for (key, values) in [
+                        ("grasp_position_error_m", &mut grasp.position_m),
+                        ("grasp_attitude_error_rad", &mut grasp.attitude_rad),
+                        (
+                            "sensed_grasp_position_error_m",
+                            &mut grasp.sensed_position_m,
+                        ),
+                        (
+                            "sensed_grasp_attitude_error_rad",
+                            &mut grasp.sensed_attitude_rad,
+                        ),
+                    ] {
+                        values.push(number(v, key)?);
+                    }
                 }
                 Ok(())
             })()

@@ -5,8 +5,8 @@
 use crate::results::{
     Errors, PlantResult, Results, Setup, SweepRow, REQUIRED_FACTOR, ROUNDING_RAD,
 };
-use crate::template::significant;
 use anyhow::anyhow;
+use rst_report::template::significant;
 use serde::Serialize;
 
 /// `a` against `b` as "N times smaller than" (a < b) or "N times larger than", N to 3

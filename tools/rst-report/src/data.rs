@@ -87,7 +87,8 @@ fn field<'a>(v: &'a Value, key: &str) -> anyhow::Result<&'a Value> {
     v.get(key).ok_or_else(|| anyhow!("no field `{key}`"))
 }
 
-fn number(v: &Value, key: &str) -> anyhow::Result<f64> {
+/// The number `key` of a decoded message (`null`, a non-finite value, is an error).
+pub fn number(v: &Value, key: &str) -> anyhow::Result<f64> {
     field(v, key)?
         .as_f64()
         .ok_or_else(|| anyhow!("field `{key}` is not a number (null: not finite)"))
@@ -126,8 +127,9 @@ fn quat(v: &Value, key: &str) -> anyhow::Result<UnitQuaternion<f64>> {
     Ok(UnitQuaternion::from_quaternion(q))
 }
 
-/// Check that a message is the next cycle of its topic, and return its time.
-fn next_cycle(v: &Value, count: usize) -> anyhow::Result<f64> {
+/// Check that a decoded message is cycle `count` of its topic (its `tick`), and return its
+/// time `t_s` \[s\].
+pub fn next_cycle(v: &Value, count: usize) -> anyhow::Result<f64> {
     let tick = field(v, "tick")?
         .as_u64()
         .ok_or_else(|| anyhow!("field `tick` is not an integer"))?;

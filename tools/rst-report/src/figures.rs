@@ -1,7 +1,9 @@
 //! Figures as data ([`Figure`]: a grid of [`Panel`]s of [`Series`]) and one renderer for PNG
 //! and SVG (plotters). Text uses a TrueType font read from the system (DejaVu Sans or
 //! Liberation Sans, or the file named by `RST_REPORT_FONT`) through plotters' `ab_glyph`
-//! backend, so the pictures do not depend on fontconfig's choice.
+//! backend, so the pictures do not depend on fontconfig's choice. The font ([`init_font`],
+//! [`font`]) and the drawing helpers ([`DrawResult`], [`finite_range`]) serve
+//! `rst-cooperative`'s renderer too.
 
 use anyhow::{anyhow, Context};
 type BackendCoord = (i32, i32);
@@ -174,7 +176,8 @@ pub fn init_font() -> anyhow::Result<()> {
     .map_err(|e| anyhow!(e))
 }
 
-fn font(size: f64) -> FontDesc<'static> {
+/// The registered font (see [`init_font`]) at `size` pixels.
+pub fn font(size: f64) -> FontDesc<'static> {
     (FONT, size).into_font()
 }
 
@@ -298,12 +301,17 @@ fn glyph<DB: DrawingBackend>(s: &Series, at: BackendCoord) -> Glyph<DB> {
         + Polygon::new(shift(fill.clone()), part_style(c, fill.is_empty(), true))
 }
 
-fn padded_range(values: impl Iterator<Item = f64>, min_span: f64) -> (f64, f64) {
-    let (mut lo, mut hi) = values
+/// Smallest and largest finite value; `(inf, -inf)` when there is none.
+pub fn finite_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    values
         .filter(|v| v.is_finite())
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
             (a.min(v), b.max(v))
-        });
+        })
+}
+
+fn padded_range(values: impl Iterator<Item = f64>, min_span: f64) -> (f64, f64) {
+    let (mut lo, mut hi) = finite_range(values);
     if !lo.is_finite() {
         return (0.0, 1.0);
     }
@@ -330,7 +338,8 @@ fn pow10_label(v: f64) -> String {
     }
 }
 
-type DrawResult<T, DB> = Result<T, DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
+/// What drawing on a plotters backend `DB` returns.
+pub type DrawResult<T, DB> = Result<T, DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
 
 fn draw_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
@@ -342,11 +351,7 @@ fn draw_panel<DB: DrawingBackend>(
         padded_range(xs, 0.0)
     } else {
         // time axes: exactly the sampled interval
-        let (lo, hi) = xs
-            .filter(|v| v.is_finite())
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-                (a.min(v), b.max(v))
-            });
+        let (lo, hi) = finite_range(xs);
         if lo < hi {
             (lo, hi)
         } else {

@@ -1,5 +1,6 @@
 //! Writing the report: the figures, Table 1, `results.json` (every number rounded to 9
-//! significant digits) and the document filled from its template.
+//! significant digits) and the document filled from its template. The rounding serves
+//! `rst-cooperative`'s page too.
 
 use crate::claims::Results;
 use crate::evidence::Evidence;
@@ -37,6 +38,14 @@ pub fn round_json(v: &mut serde_json::Value) {
         serde_json::Value::Object(m) => m.values_mut().for_each(round_json),
         _ => {}
     }
+}
+
+/// `value` as JSON with every number rounded by [`round_json`]: what results.json holds and
+/// the template is filled from.
+pub fn rounded_json(value: &impl serde::Serialize) -> anyhow::Result<serde_json::Value> {
+    let mut json = serde_json::to_value(value)?;
+    round_json(&mut json);
+    Ok(json)
 }
 
 /// Where [`write()`] puts things.
@@ -81,8 +90,7 @@ pub fn write(ev: &Evidence, results: &Results, out: &Outputs) -> anyhow::Result<
     )?;
     written.push(table);
     let json = out.dir.join("results.json");
-    let mut value = serde_json::to_value(results)?;
-    round_json(&mut value);
+    let value = rounded_json(results)?;
     std::fs::write(&json, serde_json::to_string_pretty(&value)? + "\n")?;
     written.push(json);
     if let Some(doc) = &out.doc {
