@@ -242,7 +242,11 @@ impl ArmBuild<'_> {
     }
 
     /// Every module of an arm with its own command source and resolver.
-    fn modules(&self, diagnostics: Diagnostics, fault: Option<Fault>) -> anyhow::Result<ArmModules> {
+    fn modules(
+        &self,
+        diagnostics: Diagnostics,
+        fault: Option<Fault>,
+    ) -> anyhow::Result<ArmModules> {
         let source = self.source()?;
         let resolver = self.resolver(diagnostics, fault)?;
         Ok(ArmModules::new(
@@ -258,7 +262,10 @@ impl ArmBuild<'_> {
 
 /// Every arm of `s` as an [`ArmBuild`].
 fn arm_builds(s: &Scenario) -> impl Iterator<Item = ArmBuild<'_>> {
-    s.arms.iter().enumerate().map(move |(i, a)| ArmBuild { s, i, a })
+    s.arms
+        .iter()
+        .enumerate()
+        .map(move |(i, a)| ArmBuild { s, i, a })
 }
 
 /// Build the modules of every arm of a loaded scenario, each resolver asked for `diagnostics`
@@ -269,7 +276,9 @@ pub fn build_arms_with(
     diagnostics: Diagnostics,
     fault: Option<Fault>,
 ) -> anyhow::Result<Vec<ArmModules>> {
-    arm_builds(s).map(|b| b.modules(diagnostics, fault)).collect()
+    arm_builds(s)
+        .map(|b| b.modules(diagnostics, fault))
+        .collect()
 }
 
 /// The graph of a loaded scenario: every arm's modules (see [`build_arms_with`]) and, when the
