@@ -25,6 +25,13 @@ pub enum CoordinationFile {
     Cooperative(Box<CooperativeFile>),
 }
 
+impl CoordinationFile {
+    /// No coordination (each arm its own command): left out when a scenario is written back.
+    pub fn is_none(&self) -> bool {
+        matches!(self, Self::None)
+    }
+}
+
 /// Arms holding one rigid object, as written in the scenario.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -169,7 +169,7 @@ pub struct ScenarioFile {
     pub max_cycles: u64,
     /// How the arms are commanded together: `None` (default, each arm its own command) or
     /// `Cooperative(...)` (arms holding one object; see [`coordination`]).
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "CoordinationFile::is_none")]
     pub coordination: CoordinationFile,
 }
 
