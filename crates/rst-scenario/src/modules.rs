@@ -28,6 +28,7 @@ pub enum BuildError {
 impl std::fmt::Display for BuildError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
+            BuildError::Field { field, message } if field.is_empty() => f.write_str(message),
             BuildError::Field { field, message } => write!(f, "field `{field}`: {message}"),
             BuildError::Module(e) => write!(f, "{e}"),
         }
@@ -527,6 +528,9 @@ pub enum ResolverConfig {
     /// Minimum joint travel: the least total joint rate (L1) that meets the task, by
     /// iteratively reweighted Whitney solves.
     MinTravel(rst_resolve_mintravel::Params),
+    /// Hard joint-rate and joint-position bounds by a quadratic program (Drake's differential
+    /// IK): Whitney's law when within the bounds, else the task scaled, its direction kept.
+    Qp(rst_resolve_qp::Params),
 }
 
 impl ResolverConfig {
@@ -539,6 +543,7 @@ impl ResolverConfig {
             Self::GradientProjection(_) => "gradient_projection",
             Self::TaskPriority(_) => "task_priority",
             Self::MinTravel(_) => "mintravel",
+            Self::Qp(_) => "qp",
         }
     }
 
@@ -570,8 +575,35 @@ impl ResolverConfig {
             Self::MinTravel(p) => Box::new(
                 rst_resolve_mintravel::MinTravel::new(model, p).map_err(module_error_as_written)?,
             ),
+            Self::Qp(p) => qp(model, p)?,
         })
     }
+}
+
+/// The `Qp` resolver (cargo feature `qp`).
+#[cfg(feature = "qp")]
+fn qp(
+    model: &rst_kinematics::ArmModel,
+    p: &rst_resolve_qp::Params,
+) -> Result<Box<dyn Resolver>, BuildError> {
+    Ok(Box::new(
+        rst_resolve_qp::Qp::new(model, p).map_err(module_error_as_written)?,
+    ))
+}
+
+/// Without the cargo feature `qp` there is no QP solver: say how to get one.
+#[cfg(not(feature = "qp"))]
+fn qp(
+    _model: &rst_kinematics::ArmModel,
+    p: &rst_resolve_qp::Params,
+) -> Result<Box<dyn Resolver>, BuildError> {
+    p.validate().map_err(module_error_as_written)?;
+    Err(BuildError::Field {
+        field: String::new(),
+        message: "`Qp` needs rst built with the cargo feature `qp` (its QP solver, clarabel, is \
+                  optional): `cargo run --release -p rst-sim --features qp -- ...`"
+            .into(),
+    })
 }
 
 /// Build the resolver of an arm.
