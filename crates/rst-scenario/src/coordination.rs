@@ -187,12 +187,41 @@ fn start_pors(arms: &[ArmSetup]) -> Result<Vec<Isometry3<f64>>, Located> {
         .collect()
 }
 
+/// The POR pose in `world` of the coordinated arms (`index`, in the coordination's order,
+/// which is their order in the run) at the sensed start: forward kinematics of each plant's
+/// initial sensed angles, the plant built with the run's seed and stream.
+fn sensed_start_pors(
+    arms: &[ArmSetup],
+    index: &[usize],
+    seed: u64,
+) -> Result<Vec<Isometry3<f64>>, Located> {
+    index
+        .iter()
+        .enumerate()
+        .map(|(k, &i)| {
+            let a = &arms[i];
+            let field = format!("arms[{i}].plant");
+            let mut plant =
+                modules::build_plant(a, seed, k as u32).map_err(|e| build_error(&field, e))?;
+            let mut out = rst_core::PlantOutput::at_rest(&a.q0);
+            plant
+                .initial(&mut out)
+                .map_err(|e| at(field.clone(), e.to_string()))?;
+            let mut kin = rst_kinematics::Kinematics::new(&a.arm.model);
+            kin.update_fk(&a.arm.model, out.sensed.q.as_slice())
+                .map_err(|e| at(field.clone(), format!("the sensed start: {e}")))?;
+            Ok(a.arm.world_from_base * kin.base_from_por())
+        })
+        .collect()
+}
+
 /// Check `file` against the loaded `arms` (every arm's own command is checked by the caller:
 /// a coordinated arm must have none, any other arm one); `dir` resolves data paths.
 pub(crate) fn check(
     file: &CooperativeFile,
     arms: &[ArmSetup],
     dt_s: f64,
+    seed: u64,
     dir: &Path,
 ) -> Result<Cooperation, Located> {
     let ids: Vec<String> = match &file.arms {
@@ -337,6 +366,42 @@ pub(crate) fn check(
                 rst_core::fmt::short(e.attitude_rad.to_degrees()),
                 rst_core::fmt::short(params.max_grasp_error_m * 1e3),
                 rst_core::fmt::short(params.max_grasp_error_rad.to_degrees()),
+            ),
+        ));
+    }
+    // ... and as the coordinator sees them at tick 0: the sensed start (the plants' initial
+    // sensed state, with their sensor errors, the run's seed and noise streams) moved by each
+    // grasp's lever; what passes here passes the coordinator's first check
+    let sensed = sensed_start_pors(arms, &index, seed)?;
+    let e = rst_coordinate::grasp_error(&space, &sensed);
+    if e.position_m > params.max_grasp_error_m || e.attitude_rad > params.max_grasp_error_rad {
+        let worst = if e.position_m > params.max_grasp_error_m {
+            e.worst_position_arm
+        } else {
+            e.worst_attitude_arm
+        };
+        let lever = grasps[worst]
+            .translation
+            .vector
+            .norm()
+            .max(grasps[0].translation.vector.norm());
+        return Err(at(
+            if file.grasps.is_some() {
+                "coordination.grasps"
+            } else {
+                "coordination"
+            },
+            format!(
+                "at the start the arms' sensed poses put the grasp of arm `{}` relative to arm \
+                 `{}` {} mm and {} deg from the held one (bounds {} mm, {} deg): the sensor \
+                 errors of the plants, times grasp levers of up to {} m",
+                arms[index[worst]].arm.id,
+                arms[index[0]].arm.id,
+                rst_core::fmt::short((e.position_m * 1e6).round() / 1e3),
+                rst_core::fmt::short((e.attitude_rad.to_degrees() * 1e3).round() / 1e3),
+                rst_core::fmt::short(params.max_grasp_error_m * 1e3),
+                rst_core::fmt::short(params.max_grasp_error_rad.to_degrees()),
+                rst_core::fmt::short((lever * 1e3).round() / 1e3),
             ),
         ));
     }

@@ -562,7 +562,7 @@ impl Scenario {
         let coordination = match &file.coordination {
             CoordinationFile::None => None,
             CoordinationFile::Cooperative(c) => {
-                let mut coop = coordination::check(c, &arms, 1.0 / file.rate_hz, &dir)
+                let mut coop = coordination::check(c, &arms, 1.0 / file.rate_hz, file.seed, &dir)
                     .map_err(|(field, message)| at(&field, message))?;
                 // a run has the coordinated arms first, in the coordination's order, then the
                 // others in the file's order: the order of the graph's arm taps, the topics,

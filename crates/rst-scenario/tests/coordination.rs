@@ -233,3 +233,34 @@ fn the_joint_form_refuses_a_resolver_of_a_coordinated_arm_and_bad_weights() {
     let e = error(&text);
     assert_at(&e, &text, "form: Joint", "coordination.form.weights[1][3]");
 }
+
+/// Found by the fuzz test: grasps taken at the start of arms hundreds of metres apart are held
+/// exactly by the actual start, but the plants' sensor errors times such levers put the sensed
+/// grasps beyond their bound at tick 0: refused at load, as the coordinator would at tick 0.
+#[test]
+fn grasps_the_sensors_cannot_hold_at_the_start_are_refused_at_load() {
+    let three = std::fs::read_to_string(root().join("scenarios/three_arm_cooperative.ron"))
+        .expect("the bundled three-arm scenario");
+    load(&three).expect("the bundled scenario loads");
+    let text = three.replacen(
+        "(-0.054888, -0.304406, 0.030719)",
+        "(-0.054888, -0.304406, -360.0)",
+        1,
+    );
+    let e = error(&text);
+    assert!(e.contains("field `coordination`"), "{e}");
+    assert!(
+        e.contains("sensed poses") && e.contains("arm `arm2`") && e.contains("360"),
+        "{e}"
+    );
+    // the same arms with exact sensing hold their grasps
+    let exact = text.replace(
+        "            resolver: Whitney(weights: Unity),\n",
+        "            resolver: Whitney(weights: Unity),\n            plant: Ideal,\n",
+    );
+    let exact = exact.replace(
+        "            resolver: Whitney(weights: Dynamic()),\n",
+        "            resolver: Whitney(weights: Dynamic()),\n            plant: Ideal,\n",
+    );
+    load(&exact).expect("with exact sensors the grasps hold at the start");
+}
