@@ -80,6 +80,10 @@ fn every_bundled_scenario_records_its_golden_values() {
     assert!(names.len() >= 7, "bundled scenarios: {names:?}");
     let dir = tempdir();
     for name in names {
+        // a scenario of the `Qp` resolver runs only in a build with its solver (feature `qp`)
+        if name == "hard_limits_qp" && !cfg!(feature = "qp") {
+            continue;
+        }
         let out = dir.path().join(format!("{name}.mcap"));
         let scenario = format!("scenarios/{name}.ron");
         let run = rst_sim(&[&scenario, "-o", arg(&out), "--quiet"]);

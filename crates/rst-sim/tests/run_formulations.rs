@@ -322,3 +322,37 @@ fn minimum_travel_moves_the_joints_less_than_whitney_unity_over_run1() {
     );
     assert!(fewer >= 12, "less travel from only {fewer} of 16 starts");
 }
+
+/// Issue 17: `scenarios/hard_limits_qp.ron` (the Panda moved down past what its joints allow
+/// along Whitney's path): Whitney's law with the same weighting drives a joint into its hardstop
+/// and does not arrive; `Qp` keeps every joint inside its stops, scales the task where a bound
+/// binds, and arrives. Needs the cargo feature `qp` (on in `--all-features`).
+#[cfg(feature = "qp")]
+#[test]
+fn qp_arrives_where_whitney_runs_into_a_stop() {
+    let path = rst_testkit::workspace_root().join("scenarios/hard_limits_qp.ron");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let summary = |text: &str| {
+        let s = Scenario::from_str(&path, text).unwrap();
+        let options = rst_sim::run::RunOptions {
+            output: rst_sim::run::Output::None,
+            ..Default::default()
+        };
+        let r = rst_sim::run::run(s, &options).unwrap();
+        assert!(r.error.is_none(), "{:?}", r.error);
+        r.summary.arms[0].clone()
+    };
+    let qp = summary(&text);
+    let whitney_text = text.replace(
+        "resolver: Qp(weights: Dynamic(), margin_deg: 1.0)",
+        "resolver: Whitney(weights: Dynamic())",
+    );
+    assert_ne!(whitney_text, text);
+    let whitney = summary(&whitney_text);
+    assert!(whitney.hit_stop.iter().sum::<u64>() >= 1, "{whitney:?}");
+    assert_ne!(whitney.status, "arrived", "{whitney:?}");
+    assert_eq!(qp.hit_stop.iter().sum::<u64>(), 0, "{qp:?}");
+    assert_eq!(qp.at_stop_cycles, 0, "{qp:?}");
+    assert_eq!(qp.status, "arrived", "{qp:?}");
+    assert!(qp.final_position_error_m.unwrap() <= 1e-3, "{qp:?}");
+}
