@@ -4,6 +4,7 @@
 mod coordinator;
 mod joint;
 pub mod space;
+mod stacked;
 #[cfg(feature = "testing")]
 pub mod testing;
 
